@@ -1,0 +1,94 @@
+//! The command line: clap definitions and one function per command. `main.rs` only calls
+//! [`main`]; every command returns an [`Exit`] code.
+
+mod schema;
+mod validate;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// Documented exit codes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Exit {
+    /// 0: every target verified (or the command succeeded).
+    Success = 0,
+    /// 1: some target failed verification or had no feasible view.
+    TargetFailed = 1,
+    /// 2: invalid input.
+    InvalidInput = 2,
+    /// 3: dispatch or platform failure.
+    Dispatch = 3,
+    /// 4: internal error.
+    Internal = 4,
+}
+
+/// How errors about specs are printed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum MessageFormat {
+    /// miette's rendering, with the YAML line and a caret.
+    #[default]
+    Human,
+    /// One JSON array of errors.
+    Json,
+    /// GitHub Actions annotations: `::error file=…,line=…,col=…::…`.
+    Github,
+}
+
+/// cylrun: inspect the bottom of cylindrical cavities with an eye-in-hand camera.
+///
+/// `cylrun SPEC` runs a mission; the subcommands validate, solve, plan and serve.
+#[derive(Debug, Parser)]
+#[command(name = "cylrun", version, about, long_about = None, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    /// The mission to run (the main job).
+    pub spec: Option<PathBuf>,
+    /// The command.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Check missions and platform files against the schema and the semantic rules.
+    Validate {
+        /// Files to check (missions or platform files).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Output format of errors.
+        #[arg(long, value_enum, default_value_t = MessageFormat::Human)]
+        message_format: MessageFormat,
+    },
+    /// Write the JSON Schemas of the mission, platform and wire formats.
+    Schema {
+        /// Folder to write them to.
+        #[arg(long, default_value = "schemas")]
+        out: PathBuf,
+        /// Compare with the files in the folder instead of writing; exit 1 on drift.
+        #[arg(long)]
+        check: bool,
+    },
+}
+
+/// Parses the command line and runs the command.
+pub fn main() -> Exit {
+    let cli = Cli::parse();
+    match (cli.command, cli.spec) {
+        (
+            Some(Command::Validate {
+                files,
+                message_format,
+            }),
+            _,
+        ) => validate::run(&files, message_format),
+        (Some(Command::Schema { out, check }), _) => schema::run(&out, check),
+        (None, Some(spec)) => validate::main_job(&spec),
+        (None, None) => {
+            eprintln!(
+                "cylrun: give a mission to run, e.g. `cylrun specs/astm_bottom.yaml`, or see `cylrun --help`"
+            );
+            Exit::InvalidInput
+        }
+    }
+}

@@ -1,0 +1,54 @@
+//! `cylrun schema`: write (or check) the JSON Schemas in `schemas/`.
+
+use std::path::Path;
+
+use super::Exit;
+use crate::spec::{MissionSpec, PlatformSpec, schema_of};
+
+/// Every published schema: file name and document.
+pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {
+    vec![
+        ("mission.schema.json", schema_of::<MissionSpec>()),
+        ("platform.schema.json", schema_of::<PlatformSpec>()),
+    ]
+}
+
+/// The text a schema file holds.
+pub fn render(schema: &serde_json::Value) -> String {
+    let mut text = serde_json::to_string_pretty(schema).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
+/// Writes the schemas to `out`, or with `check` compares them and reports drift.
+pub fn run(out: &Path, check: bool) -> Exit {
+    let mut drift = Vec::new();
+    for (name, schema) in schemas() {
+        let path = out.join(name);
+        let text = render(&schema);
+        if check {
+            if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+                drift.push(path.display().to_string());
+            }
+            continue;
+        }
+        if let Err(e) = std::fs::create_dir_all(out).and_then(|()| std::fs::write(&path, text)) {
+            eprintln!("cylrun: cannot write {}: {e}", path.display());
+            return Exit::Internal;
+        }
+        println!("wrote {}", path.display());
+    }
+    if drift.is_empty() {
+        if check {
+            println!("schemas in {} are up to date", out.display());
+        }
+        Exit::Success
+    } else {
+        eprintln!(
+            "cylrun: schemas differ from the types: {}\nrun `cylrun schema --out {}` and commit the result",
+            drift.join(", "),
+            out.display()
+        );
+        Exit::TargetFailed
+    }
+}

@@ -1,0 +1,106 @@
+//! `cylrun validate`: load and compile missions and platform files, print every error.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use super::{Exit, MessageFormat};
+use crate::mission::{load_mission, load_platform};
+use crate::spec::{SpecError, render_github, render_human, render_json};
+
+/// What a YAML file declares itself to be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum DocumentKind {
+    Mission,
+    Platform,
+}
+
+/// A file is a platform file when its `yaml-language-server` modeline names the platform
+/// schema, or when it lives in a `platforms` folder; otherwise it is a mission.
+fn kind_of(path: &Path) -> DocumentKind {
+    let head = std::fs::read_to_string(path).unwrap_or_default();
+    let modeline = head
+        .lines()
+        .take(5)
+        .find(|l| l.contains("$schema="))
+        .unwrap_or("");
+    let in_platforms = path
+        .parent()
+        .and_then(Path::file_name)
+        .is_some_and(|d| d == "platforms");
+    if modeline.contains("platform.schema.json") || (modeline.is_empty() && in_platforms) {
+        DocumentKind::Platform
+    } else {
+        DocumentKind::Mission
+    }
+}
+
+/// Prints spec errors to stderr in the chosen format.
+pub fn print_errors(errors: &[SpecError], format: MessageFormat) {
+    let mut errors = errors.to_vec();
+    errors.sort_by(|a, b| (&a.file, a.line, a.column).cmp(&(&b.file, b.line, b.column)));
+    let errors = errors.as_slice();
+    let text = match format {
+        MessageFormat::Human => render_human(errors, std::io::stderr().is_terminal()),
+        MessageFormat::Json => render_json(errors),
+        MessageFormat::Github => render_github(errors),
+    };
+    eprint!("{text}");
+    if format == MessageFormat::Json {
+        eprintln!();
+    }
+}
+
+/// Checks every file; exit 2 when any has errors.
+pub fn run(files: &[PathBuf], format: MessageFormat) -> Exit {
+    let mut all = Vec::new();
+    for path in files {
+        match kind_of(path) {
+            DocumentKind::Mission => match load_mission(path) {
+                Ok(m) => println!(
+                    "ok {}: mission `{}`, {} target(s) on platform `{}`",
+                    path.display(),
+                    m.name,
+                    m.targets.len(),
+                    m.platform.name
+                ),
+                Err(errors) => all.extend(errors),
+            },
+            DocumentKind::Platform => match load_platform(path) {
+                Ok((p, robot)) => println!(
+                    "ok {}: platform `{}`, {} obstacle(s), {}-joint arm",
+                    path.display(),
+                    p.name,
+                    p.scene.len(),
+                    robot.model.chain.dof()
+                ),
+                Err(errors) => all.extend(errors),
+            },
+        }
+    }
+    if all.is_empty() {
+        Exit::Success
+    } else {
+        print_errors(&all, format);
+        Exit::InvalidInput
+    }
+}
+
+/// The main job. Until planning and execution land it validates the mission and says what it
+/// would run.
+pub fn main_job(spec: &Path) -> Exit {
+    match load_mission(spec) {
+        Ok(mission) => {
+            println!(
+                "mission `{}` is valid: {} target(s) on `{}`; the solver, planner and executor are not built yet, so nothing runs",
+                mission.name,
+                mission.targets.len(),
+                mission.platform.name
+            );
+            Exit::Success
+        }
+        Err(errors) => {
+            print_errors(&errors, MessageFormat::Human);
+            Exit::InvalidInput
+        }
+    }
+}

@@ -1,0 +1,12 @@
+//! cylrun: robotic inspection of cylindrical cavities with an eye-in-hand camera.
+//!
+//! The pipeline (one module per stage, data flowing forward): [`spec`] loads a YAML mission,
+//! [`mission`] compiles it against the [`robot`] and [`platform`], [`observe`] is the
+//! observation model of the paper (§III-D, §III-F).
+
+pub mod cli;
+pub mod mission;
+pub mod observe;
+pub mod platform;
+pub mod robot;
+pub mod spec;

@@ -1,0 +1,15 @@
+//! Compilation: MissionSpec → Mission. Resolves the platform (by name, path or inline) and the
+//! robot (platform values with the mission's overrides), loads the URDF, transforms targets
+//! into the base frame, resolves constraints, and checks every value against the semantic
+//! rules, collecting every error with its place in the YAML.
+
+mod checks;
+mod compile;
+mod platform;
+mod robot;
+mod types;
+
+pub use compile::{hex_sha256, load_mission};
+pub use platform::{load_platform, resolve_platform_file};
+pub use robot::CompiledRobot;
+pub use types::{Cavity, Mission, TargetSource, TargetTask};

@@ -1,0 +1,100 @@
+//! The compiled mission: every name resolved, every unit SI, every frame the robot base.
+
+use std::path::PathBuf;
+
+use nalgebra::{Unit, Vector3};
+
+use crate::observe::{Constraints, Target};
+use crate::platform::Platform;
+use crate::robot::RobotModel;
+use crate::spec::{DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec, SourceFile};
+
+/// A mission ready to run.
+#[derive(Clone, Debug)]
+pub struct Mission {
+    /// Mission name.
+    pub name: String,
+    /// Description.
+    pub description: Option<String>,
+    /// The spec file.
+    pub spec_path: PathBuf,
+    /// SHA-256 of the spec file's bytes, hex.
+    pub spec_sha256: String,
+    /// The spec's source, for errors found later that point into it.
+    pub source: SourceFile,
+    /// The arm and camera.
+    pub robot: RobotModel,
+    /// The platform and scene.
+    pub platform: Platform,
+    /// q0: the start state, in chain order.
+    pub start: Vec<f64>,
+    /// Targets, in inspection order.
+    pub targets: Vec<TargetTask>,
+    /// Solver settings, validated.
+    pub solver: SolverSpec,
+    /// Indices of the joints counted in E_wrist.
+    pub wrist_joints: Vec<usize>,
+    /// Seed centre when not the current state.
+    pub seed_center: Option<Vec<f64>>,
+    /// Planner settings, validated.
+    pub planner: PlannerSpec,
+    /// Simulated execution settings, validated.
+    pub execution: ExecutionSpec,
+    /// Dispatch settings, validated.
+    pub dispatch: DispatchSpec,
+}
+
+/// The dimensions of a capped tube.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cavity {
+    /// r_in.
+    pub inner_radius: f64,
+    /// Outer radius.
+    pub outer_radius: f64,
+    /// L.
+    pub length: f64,
+}
+
+/// One target with its resolved constraints.
+#[derive(Clone, Debug)]
+pub struct TargetTask {
+    /// Identifier.
+    pub id: String,
+    /// JSON pointer of the target in the spec, for later errors.
+    pub pointer: String,
+    /// Dimensions.
+    pub cavity: Cavity,
+    /// Where the opening is.
+    pub source: TargetSource,
+    /// The observation constraints (mission defaults with this target's overrides).
+    pub constraints: Constraints,
+    /// Whether the tube is in the collision scene.
+    pub collide: bool,
+}
+
+/// How the target's opening and axis are known.
+#[derive(Clone, Debug)]
+pub enum TargetSource {
+    /// Given in the spec, transformed into the base frame at compile time.
+    Known {
+        /// p_o in the base frame.
+        opening: Vector3<f64>,
+        /// a in the base frame (from the opening into the cavity).
+        axis: Unit<Vector3<f64>>,
+    },
+}
+
+impl TargetTask {
+    /// The target in the base frame when its pose is known without perception.
+    pub fn known_target(&self) -> Option<Target> {
+        match &self.source {
+            TargetSource::Known { opening, axis } => Some(Target {
+                opening: *opening,
+                axis: *axis,
+                length: self.cavity.length,
+                inner_radius: self.cavity.inner_radius,
+                outer_radius: self.cavity.outer_radius,
+            }),
+        }
+    }
+}

@@ -1,0 +1,16 @@
+//! The observation model (§III-D, §III-F): the target in the base frame, the camera pose from
+//! joint values, the observation geometry and region `C_obs`, the gaze preference, and the
+//! bottom-visible ratio, sampled and in closed form.
+//!
+//! Inputs: a camera pose (from FK) and a [`Target`]; outputs: plain numbers. Pure functions.
+
+mod geometry;
+mod target;
+mod visibility;
+
+pub use geometry::{Constraints, ObservationGeometry, gaze_error, observation_geometry};
+pub use target::{Target, camera_fk, optical_axis, orthonormal_pair, target_transform};
+pub use visibility::{
+    aperture_test, bottom_sample, disk_intersection_area, disk_sample, visibility_closed_form,
+    visibility_sampled,
+};

@@ -1,0 +1,52 @@
+//! The eye-in-hand camera: pinhole intrinsics (OpenCV convention: x right, y down, z forward).
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Pinhole intrinsics of the colour stream.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Intrinsics {
+    /// Image width, px.
+    pub width: u32,
+    /// Image height, px.
+    pub height: u32,
+    /// Focal length x, px.
+    pub fx: f64,
+    /// Focal length y, px.
+    pub fy: f64,
+    /// Principal point x, px.
+    pub cx: f64,
+    /// Principal point y, px.
+    pub cy: f64,
+}
+
+impl Default for Intrinsics {
+    /// The D435i colour stream at 640 × 480.
+    fn default() -> Self {
+        Self {
+            width: 640,
+            height: 480,
+            fx: 615.0,
+            fy: 615.0,
+            cx: 320.0,
+            cy: 240.0,
+        }
+    }
+}
+
+impl Intrinsics {
+    /// Projects a point in the camera frame to pixels; `None` behind the camera.
+    pub fn project(&self, p: &Vector3<f64>) -> Option<(f64, f64)> {
+        (p.z > 1e-9).then(|| (self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
+    }
+
+    /// Whether a pixel position lies inside the image.
+    pub fn contains(&self, u: f64, v: f64) -> bool {
+        (0.0..f64::from(self.width)).contains(&u) && (0.0..f64::from(self.height)).contains(&v)
+    }
+
+    /// The ray through a pixel, in the camera frame, with z = 1.
+    pub fn ray(&self, u: f64, v: f64) -> Vector3<f64> {
+        Vector3::new((u - self.cx) / self.fx, (v - self.cy) / self.fy, 1.0)
+    }
+}

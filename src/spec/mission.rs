@@ -1,0 +1,198 @@
+//! The mission file (`specs/*.yaml`): what to inspect, with which robot, under which
+//! constraints, with which solver, planner, executor and dispatch settings.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::common::{ObstacleSpec, RobotSpec};
+use super::platform::PlatformSpec;
+use super::settings::{DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec};
+use super::units::{Angle, Length};
+
+/// A mission: inspect the bottom of one or more cylindrical cavities with an eye-in-hand camera.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MissionSpec {
+    /// Mission name; names the report directory (`reports/<name>/`).
+    pub name: String,
+    /// What the mission is for, in a sentence or two.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The platform: a name (`tabletop` → `robots/platforms/tabletop.yaml`, searched from the
+    /// spec's folder upwards), a path to a platform file relative to the spec, or an inline one.
+    pub platform: PlatformRef,
+    /// Overrides of the platform's robot section (camera mount, intrinsics, postures, start).
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// Mission-wide observation constraints; each target may override any of them.
+    #[serde(default)]
+    pub observation: ObservationSpec,
+    /// Obstacles added to the platform's scene (the fixture), in the world frame.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub scene: Vec<ObstacleSpec>,
+    /// The cavities to inspect, in order; the end state of one is the start state of the next.
+    pub targets: Vec<TargetSpec>,
+    /// Viewpoint search and refinement settings.
+    #[serde(default)]
+    pub solver: SolverSpec,
+    /// Motion planning settings.
+    #[serde(default)]
+    pub planner: PlannerSpec,
+    /// Simulated execution: tracking error of the simulated platform.
+    #[serde(default)]
+    pub execution: ExecutionSpec,
+    /// How plans reach the platform.
+    #[serde(default)]
+    pub dispatch: DispatchSpec,
+}
+
+/// Where the platform comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum PlatformRef {
+    /// A platform name or a path to a platform file (relative to the spec).
+    File(String),
+    /// The platform, inline.
+    Inline(Box<PlatformSpec>),
+}
+
+/// One cavity to inspect.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// Identifier, unique in the mission.
+    pub id: String,
+    /// The cavity's dimensions.
+    pub cavity: CavitySpec,
+    /// Where the opening is: given in the spec, or estimated from an image.
+    pub source: SourceSpec,
+    /// Overrides of the mission-wide observation constraints for this target.
+    #[serde(default)]
+    pub observation: ObservationSpec,
+    /// Whether the tube is added to the collision scene (default true).
+    #[serde(default = "yes")]
+    pub collide: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// A capped tube: a hollow cylinder closed at the far end.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CavitySpec {
+    /// Inner diameter of the opening (the aperture).
+    pub inner_diameter: Length,
+    /// Outer diameter of the tube wall.
+    pub outer_diameter: Length,
+    /// Depth from the opening to the bottom.
+    pub length: Length,
+}
+
+/// How the target's opening and axis are known.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum SourceSpec {
+    /// The opening centre and inward axis, given in a named frame.
+    Pose(PoseSourceSpec),
+}
+
+/// An opening given in the spec.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSourceSpec {
+    /// The frame `opening` and `axis` are expressed in.
+    pub frame: FrameKind,
+    /// For `frame: camera`: the posture at which the camera frame is taken.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub posture: Option<String>,
+    /// Centre of the opening.
+    pub opening: [Length; 3],
+    /// Axis of the cavity, pointing from the opening into the cavity (normalized at load).
+    pub axis: [f64; 3],
+}
+
+/// A named frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FrameKind {
+    /// The platform's world frame.
+    World,
+    /// The robot base frame (`robot.base_link`).
+    Base,
+    /// The camera optical frame at a named posture.
+    Camera,
+}
+
+/// Observation constraints (eq:observation_constraints) and visibility settings; every field is
+/// optional and falls back to the mission-wide value, then to the paper's value.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ObservationSpec {
+    /// θ_max: largest angle between the optical axis and the cavity axis (default 0.15 rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis_max: Option<Angle>,
+    /// e_lat,max: largest distance of the camera centre from the cavity centreline (default 5 mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateral_max: Option<Length>,
+    /// Axial standoff of the camera in front of the opening.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub standoff: Option<StandoffSpec>,
+    /// r_clear: margin kept from the rim when testing rays through the aperture (default 2 mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rim_clearance: Option<Length>,
+    /// V_min: smallest visible fraction of the bottom for success, in [0, 1] (default 0.85).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub visibility_min: Option<f64>,
+    /// The soft gaze preference (eq:gaze_error).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gaze: Option<GazeSpec>,
+    /// Number of bottom samples for the sampled visibility (default 256).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub visibility_samples: Option<u32>,
+    /// Optional hard term: smallest distance from the robot to any scene obstacle at the goal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance_min: Option<Length>,
+    /// Optional hard term: the bottom must be close enough to resolve a Landolt-C gap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acuity: Option<AcuitySpec>,
+}
+
+/// Axial standoff bounds `d_min ≤ d_axial ≤ d_max` and the preferred standoff.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StandoffSpec {
+    /// d_min (default 0.08 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<Length>,
+    /// d_desired (default 0.20 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub desired: Option<Length>,
+    /// d_max (default 0.38 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<Length>,
+}
+
+/// The virtual boresight point `p_proxy = p_o + (α L + d_proxy) a` (eq:gaze_error).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GazeSpec {
+    /// α: fraction of the cavity length (default 1: the bottom centre).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha: Option<f64>,
+    /// d_proxy: extra offset along the axis (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<Length>,
+}
+
+/// The acuity bound: a gap of size `gap` on the bottom must span at least `pixels` pixels,
+/// which bounds the camera-to-bottom distance by `f · gap / pixels`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AcuitySpec {
+    /// The smallest gap that must be resolved (RoboCup Landolt-C: about 1.8 mm).
+    pub gap: Length,
+    /// Pixels the gap must span.
+    pub pixels: f64,
+}

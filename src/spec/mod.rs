@@ -1,0 +1,36 @@
+//! The mission DSL: serde types with JSON Schemas, unit parsing, loading with exact error
+//! positions, and the rendering of spec errors.
+//!
+//! Input: YAML files (missions, platforms). Output: typed specs plus their sources, or every
+//! error found, each pointing at its YAML node. Values are parsed to SI once, here.
+
+mod common;
+mod diagnostic;
+mod load;
+mod mission;
+mod platform;
+mod schema;
+mod settings;
+mod source_map;
+mod units;
+
+pub use common::{GeometrySpec, IntrinsicsSpec, ObstacleSpec, PoseSpec, PostureRef, RobotSpec};
+pub use diagnostic::{
+    Anchor, ErrorKind, SourceFile, SpecError, render_github, render_human, render_json,
+};
+pub use load::{Loaded, load_document, read_source};
+pub use mission::{
+    AcuitySpec, CavitySpec, FrameKind, GazeSpec, MissionSpec, ObservationSpec, PlatformRef,
+    PoseSourceSpec, SourceSpec, StandoffSpec, TargetSpec,
+};
+pub use platform::{LimitsSpec, PlatformSpec};
+pub use schema::{
+    CompiledSchema, load_mission_spec, load_platform_spec, mission_schema, platform_schema,
+    schema_of,
+};
+pub use settings::{
+    DispatchMode, DispatchSpec, ExecutionSpec, HardWeightsSpec, PlannerSpec, QualityWeightsSpec,
+    RefineMode, RefineSpec, SolverSpec, WeightsSpec,
+};
+pub use source_map::{Place, SourceMap, escape_segment};
+pub use units::{Angle, Length};

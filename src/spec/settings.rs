@@ -1,0 +1,287 @@
+//! Solver, planner, execution and dispatch settings of a mission. Every field has a documented
+//! default; the solver's are the paper's experiment settings (§IV-A).
+
+use std::path::PathBuf;
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::common::PostureRef;
+use super::units::{Angle, Length};
+
+/// Multistart coordinate search (§III-E) and Clarabel refinement settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverSpec {
+    /// Number of seeds; the first is q0 itself.
+    pub seeds: u32,
+    /// Seeds are drawn uniformly within this distance of q0, per joint.
+    pub seed_radius: Angle,
+    /// Centre of the seeds: unset means the current state (the paper); a posture name or a
+    /// joint vector centres them elsewhere while motion economy still counts from the current state.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed_center: Option<PostureRef>,
+    /// Largest number of coordinate updates (one joint tried at `q ± Δ e_i`) per seed.
+    pub max_updates: u32,
+    /// Initial step Δ.
+    pub step_initial: Angle,
+    /// Δ is halved after an unsuccessful sweep; a seed stops once Δ falls below this.
+    pub step_min: Angle,
+    /// N: the number of distinct feasible configurations kept (eq:candidate_set).
+    pub candidates: u32,
+    /// Two configurations are distinct when their range-normalized joint distance
+    /// `sqrt(Σ ((q_i − q'_i) / r_i)²)` is at least this.
+    pub distinct_min: f64,
+    /// Joints counted in E_wrist (default: the last three of the chain).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wrist_joints: Vec<String>,
+    /// Seed of the random number generator; the same seed gives the same candidates.
+    pub rng_seed: u64,
+    /// Cost weights.
+    pub weights: WeightsSpec,
+    /// Refinement of each candidate by a sequential second-order cone program.
+    pub refine: RefineSpec,
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        Self {
+            seeds: 48,
+            seed_radius: Angle(0.35),
+            seed_center: None,
+            max_updates: 300,
+            step_initial: Angle(0.14),
+            step_min: Angle(5e-4),
+            candidates: 16,
+            distinct_min: 0.02,
+            wrist_joints: Vec::new(),
+            rng_seed: 1,
+            weights: WeightsSpec::default(),
+            refine: RefineSpec::default(),
+        }
+    }
+}
+
+/// Weights of the hard cost (eq:hard_cost) and the quality cost (eq:quality_cost).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct WeightsSpec {
+    /// Hard-cost weights (priority 0).
+    pub hard: HardWeightsSpec,
+    /// Quality-cost weights (priority 1).
+    pub quality: QualityWeightsSpec,
+}
+
+/// Weights of eq:hard_cost.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct HardWeightsSpec {
+    /// w_a^h on `[e_axis − θ_max]_+²`, 1/rad².
+    pub axis: f64,
+    /// w_l^h on `[e_lat − e_lat,max]_+²`, 1/m².
+    pub lateral: f64,
+    /// w_s^h on the standoff violations, 1/m².
+    pub standoff: f64,
+    /// w_b^h on E_bound (eq:bound_cost).
+    pub bounds: f64,
+    /// Weight of the optional clearance term `[c_min − c]_+²`, 1/m².
+    pub clearance: f64,
+    /// Weight of the optional acuity term `[Z_b − Z_max]_+²`, 1/m².
+    pub acuity: f64,
+}
+
+impl Default for HardWeightsSpec {
+    fn default() -> Self {
+        Self {
+            axis: 1.0,
+            lateral: 25.0,
+            standoff: 25.0,
+            bounds: 10.0,
+            clearance: 25.0,
+            acuity: 25.0,
+        }
+    }
+}
+
+/// Weights of eq:quality_cost and the margin m̄₀ of eq:limit_margin.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct QualityWeightsSpec {
+    /// w_m on E_motion.
+    pub motion: f64,
+    /// w_w on E_wrist.
+    pub wrist: f64,
+    /// w_j on E_limit.
+    pub limit: f64,
+    /// m̄₀: normalized joint-limit margin below which E_limit grows.
+    pub limit_margin: f64,
+    /// w_a^q on e_axis², 1/rad².
+    pub axis: f64,
+    /// w_l^q on e_lat², 1/m².
+    pub lateral: f64,
+    /// w_s^q on (d_axial − d_desired)², 1/m².
+    pub standoff: f64,
+    /// w_g on e_gaze², 1/rad².
+    pub gaze: f64,
+}
+
+impl Default for QualityWeightsSpec {
+    fn default() -> Self {
+        Self {
+            motion: 1.0,
+            wrist: 0.5,
+            limit: 1.0,
+            limit_margin: 0.1,
+            axis: 10.0,
+            lateral: 4000.0,
+            standoff: 10.0,
+            gaze: 10.0,
+        }
+    }
+}
+
+/// Sequential SOCP refinement with Clarabel.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct RefineSpec {
+    /// Refine candidates at all.
+    pub enabled: bool,
+    /// What refinement optimizes.
+    pub mode: RefineMode,
+    /// Largest number of SOCP iterations per candidate.
+    pub max_iterations: u32,
+    /// Trust region: largest change of any joint in one iteration.
+    pub trust_region: Angle,
+}
+
+impl Default for RefineSpec {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            mode: RefineMode::Quality,
+            max_iterations: 4,
+            trust_region: Angle(0.1),
+        }
+    }
+}
+
+/// The refinement objective.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum RefineMode {
+    /// Minimize the quadratic model of J_quality inside the linearized C_obs.
+    #[default]
+    Quality,
+    /// Maximize the smallest normalized slack of the hard constraints.
+    Robust,
+}
+
+/// Collision checking and motion planning.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerSpec {
+    /// Padding added around every robot shape.
+    pub padding: Length,
+    /// Edge checks step so that no point of the robot moves more than this between checks.
+    pub resolution: Length,
+    /// Largest joint-space step of one RRT-Connect extension.
+    pub step: Angle,
+    /// Largest number of RRT-Connect iterations per candidate.
+    pub max_iterations: u32,
+    /// Wall-clock budget per candidate, in seconds.
+    pub time_budget_s: f64,
+    /// Shortcut attempts when smoothing a path.
+    pub shortcut_attempts: u32,
+    /// Seed of the planner's random number generator.
+    pub rng_seed: u64,
+    /// Time between samples of the timed trajectory, in seconds.
+    pub sample_period_s: f64,
+}
+
+impl Default for PlannerSpec {
+    fn default() -> Self {
+        Self {
+            padding: Length(0.005),
+            resolution: Length(0.005),
+            step: Angle(0.3),
+            max_iterations: 4000,
+            time_budget_s: 2.0,
+            shortcut_attempts: 100,
+            rng_seed: 1,
+            sample_period_s: 0.05,
+        }
+    }
+}
+
+/// The simulated platform's tracking error: measured = commanded + bias + N(0, σ²) per joint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExecutionSpec {
+    /// σ of the Gaussian tracking error, per joint or one for all.
+    pub noise_std: Vec<Angle>,
+    /// Constant bias per joint (or one for all).
+    pub bias: Vec<Angle>,
+    /// Seed of the noise generator.
+    pub rng_seed: u64,
+    /// Playback speed of the simulated platform: 1 is real time, 0 replays instantly.
+    pub realtime_factor: f64,
+}
+
+impl Default for ExecutionSpec {
+    fn default() -> Self {
+        Self {
+            noise_std: vec![Angle(0.001)],
+            bias: vec![Angle(0.0)],
+            rng_seed: 1,
+            realtime_factor: 0.0,
+        }
+    }
+}
+
+/// How plans reach the platform agent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct DispatchSpec {
+    /// `embedded` starts the simulated agent in-process (still over Zenoh on loopback);
+    /// `zenoh` talks to a `cylrun agent` at `endpoints`.
+    pub mode: DispatchMode,
+    /// Zenoh endpoints to connect to, e.g. `tcp/192.168.1.20:7447` (mode `zenoh`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub endpoints: Vec<String>,
+    /// Prefix of every key expression (`<prefix>/<platform>/execute`, ...).
+    pub key_prefix: String,
+    /// Zenoh configuration file (JSON5) passed through: authentication, TLS, ACL.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zenoh_config: Option<PathBuf>,
+    /// How long to wait for the agent's liveliness token, in seconds.
+    pub connect_timeout_s: f64,
+    /// Timeout of one execute query beyond the plan's duration, in seconds.
+    pub query_timeout_s: f64,
+    /// Retries of a timed-out execute query (same plan id, so the agent executes once).
+    pub retries: u32,
+}
+
+impl Default for DispatchSpec {
+    fn default() -> Self {
+        Self {
+            mode: DispatchMode::Embedded,
+            endpoints: Vec::new(),
+            key_prefix: "cylrun".to_owned(),
+            zenoh_config: None,
+            connect_timeout_s: 5.0,
+            query_timeout_s: 5.0,
+            retries: 2,
+        }
+    }
+}
+
+/// Dispatch mode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DispatchMode {
+    /// The simulated agent runs in this process, reached over Zenoh on loopback.
+    #[default]
+    Embedded,
+    /// A remote `cylrun agent`, reached over Zenoh.
+    Zenoh,
+}

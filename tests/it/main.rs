@@ -1,0 +1,5 @@
+//! Integration tests: one binary (every test binary that links Zenoh is large and slow to link).
+
+mod common;
+mod fk;
+mod specs;
