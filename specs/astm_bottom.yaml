@@ -10,6 +10,8 @@ platform: tabletop
 
 robot:
   start: stowed
+# Triggered once: the arm unfolds to a survey posture facing the rail, then visits each pipe.
+survey: survey
 
 # The paper's thresholds (§IV-A); every target may override any of them.
 observation:
@@ -49,7 +51,4 @@ targets:
       pose: { frame: world, opening: [0.5558, 0.2223, 0.2275], axis: [0.8041, 0.3216, -0.5] }
 
 solver:
-  # Seeds around the survey posture, where the camera faces the rail; the motion cost still
-  # counts from the arm's actual state.
-  seed_center: survey
   rng_seed: 7

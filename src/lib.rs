@@ -5,8 +5,13 @@
 //! observation model of the paper (§III-D, §III-F).
 
 pub mod cli;
+pub mod collision;
+pub mod graph;
 pub mod mission;
 pub mod observe;
+pub mod pipeline;
 pub mod platform;
+pub mod refine;
 pub mod robot;
+pub mod search;
 pub mod spec;

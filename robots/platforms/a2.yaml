@@ -8,6 +8,7 @@ name: a2
 description: AgileX Piper with an eye-in-hand D435i on a Unitree A2 quadruped, standing
 robot:
   urdf: ../piper/piper.urdf
+  self_collision: ../piper/self_collision.yaml
   base_link: base_link
   tip_link: link6
   tip_from_camera:

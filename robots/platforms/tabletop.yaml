@@ -4,6 +4,7 @@ name: tabletop
 description: AgileX Piper with an eye-in-hand D435i, bolted to a 1.2 m × 1.2 m table
 robot:
   urdf: ../piper/piper.urdf
+  self_collision: ../piper/self_collision.yaml
   base_link: base_link
   tip_link: link6
   # The D435i colour optical frame on the flange (same pose as camera_color_optical_frame in

@@ -2,6 +2,8 @@
 //! [`main`]; every command returns an [`Exit`] code.
 
 mod schema;
+mod self_collision;
+mod solve;
 mod validate;
 
 use std::path::PathBuf;
@@ -60,6 +62,17 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = MessageFormat::Human)]
         message_format: MessageFormat,
     },
+    /// Find and refine the ranked viewpoint candidates of each target (no planning).
+    Solve {
+        /// The mission.
+        spec: PathBuf,
+        /// Only this target.
+        #[arg(long)]
+        target: Option<String>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Write the JSON Schemas of the mission, platform and wire formats.
     Schema {
         /// Folder to write them to.
@@ -68,6 +81,27 @@ pub enum Command {
         /// Compare with the files in the folder instead of writing; exit 1 on drift.
         #[arg(long)]
         check: bool,
+    },
+    /// Derive a robot's self-collision matrix by sampling (like MoveIt's setup assistant).
+    SelfCollision {
+        /// The URDF.
+        #[arg(long, default_value = "robots/piper/piper.urdf")]
+        urdf: PathBuf,
+        /// Base link of the chain.
+        #[arg(long, default_value = "base_link")]
+        base: String,
+        /// Tip link of the chain.
+        #[arg(long, default_value = "link6")]
+        tip: String,
+        /// Configurations to sample.
+        #[arg(long, default_value_t = 20000)]
+        samples: u32,
+        /// Seed of the sampler.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output file (stdout when absent).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -83,6 +117,20 @@ pub fn main() -> Exit {
             _,
         ) => validate::run(&files, message_format),
         (Some(Command::Schema { out, check }), _) => schema::run(&out, check),
+        (Some(Command::Solve { spec, target, json }), _) => {
+            solve::run(&spec, target.as_deref(), json)
+        }
+        (
+            Some(Command::SelfCollision {
+                urdf,
+                base,
+                tip,
+                samples,
+                seed,
+                out,
+            }),
+            _,
+        ) => self_collision::run(&urdf, &base, &tip, samples, seed, out.as_deref()),
         (None, Some(spec)) => validate::main_job(&spec),
         (None, None) => {
             eprintln!(

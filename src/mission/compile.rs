@@ -161,7 +161,18 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
     settings(&mut check, spec);
     let mut wrist_joints = None;
     let mut seed_center = None;
+    let mut survey = None;
     if let Some(robot) = &robot {
+        survey = spec.survey.as_ref().and_then(|reference| {
+            resolve_posture(
+                reference,
+                &robot.postures(),
+                &robot.model.chain,
+                file,
+                "/survey",
+                check.errors,
+            )
+        });
         let chain = &robot.model.chain;
         wrist_joints = wrist(&mut check, &spec.solver.wrist_joints, chain);
         seed_center = spec.solver.seed_center.as_ref().and_then(|reference| {
@@ -222,6 +233,7 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
         spec_sha256: hex_sha256(file.text.as_bytes()),
         source: file.clone(),
         start,
+        survey,
         robot: robot.model,
         platform,
         targets,

@@ -28,6 +28,8 @@ pub struct Mission {
     pub platform: Platform,
     /// q0: the start state, in chain order.
     pub start: Vec<f64>,
+    /// The survey posture visited before the first target, if any.
+    pub survey: Option<Vec<f64>>,
     /// Targets, in inspection order.
     pub targets: Vec<TargetTask>,
     /// Solver settings, validated.

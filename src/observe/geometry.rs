@@ -73,9 +73,18 @@ pub struct ObservationGeometry {
 /// `e_axis = acos(clip(z_cᵀa))`, `d_axial = (p_c − p_o)ᵀ(−a)`, `e_lat = ‖p_c − p_o − d_axial(−a)‖`.
 #[inline]
 pub fn observation_geometry(camera: &Iso, target: &Target) -> ObservationGeometry {
-    let z = optical_axis(camera);
+    observation_geometry_of(&camera.translation.vector, &optical_axis(camera), target)
+}
+
+/// eq:observation_geometry from the camera centre `p` and unit optical axis `z`.
+#[inline]
+pub fn observation_geometry_of(
+    p: &Vector3<f64>,
+    z: &Vector3<f64>,
+    target: &Target,
+) -> ObservationGeometry {
     let a = target.axis.into_inner();
-    let offset = camera.translation.vector - target.opening;
+    let offset = p - target.opening;
     let axial_distance = -offset.dot(&a);
     ObservationGeometry {
         axis_error: z.dot(&a).clamp(-1.0, 1.0).acos(),
@@ -116,14 +125,18 @@ impl Constraints {
 /// Implements eq:gaze_error: the angle between the optical axis and the ray to `proxy`.
 #[inline]
 pub fn gaze_error(camera: &Iso, proxy: &Vector3<f64>) -> f64 {
-    let ray = proxy - camera.translation.vector;
+    gaze_error_of(&camera.translation.vector, &optical_axis(camera), proxy)
+}
+
+/// eq:gaze_error from the camera centre `p` and unit optical axis `z`.
+#[inline]
+pub fn gaze_error_of(p: &Vector3<f64>, z: &Vector3<f64>, proxy: &Vector3<f64>) -> f64 {
+    let ray = proxy - p;
     let norm = ray.norm();
     if norm <= f64::EPSILON {
         return 0.0;
     }
-    (optical_axis(camera).dot(&ray) / norm)
-        .clamp(-1.0, 1.0)
-        .acos()
+    (z.dot(&ray) / norm).clamp(-1.0, 1.0).acos()
 }
 
 #[cfg(test)]

@@ -8,7 +8,10 @@ mod geometry;
 mod target;
 mod visibility;
 
-pub use geometry::{Constraints, ObservationGeometry, gaze_error, observation_geometry};
+pub use geometry::{
+    Constraints, ObservationGeometry, gaze_error, gaze_error_of, observation_geometry,
+    observation_geometry_of,
+};
 pub use target::{Target, camera_fk, optical_axis, orthonormal_pair, target_transform};
 pub use visibility::{
     aperture_test, bottom_sample, disk_intersection_area, disk_sample, visibility_closed_form,

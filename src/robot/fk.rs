@@ -39,17 +39,21 @@ pub fn fk_tip(chain: &Chain, q: &[f64]) -> Iso {
 }
 
 /// Forward kinematics with cached per-joint transforms, for searches that move one joint at a
-/// time: moving joint `i` reuses every transform before it.
+/// time: trying joint `i` reuses every transform before it, and a rejected trial costs nothing
+/// to undo. Buffers are allocated once, in [`FkCache::new`].
 #[derive(Clone, Debug)]
 pub struct FkCache {
-    /// Current joint values.
-    pub q: Vec<f64>,
+    q: Vec<f64>,
     local: Vec<Iso>,
     frames: Vec<Iso>,
+    trial: Vec<Iso>,
+    trial_local: Iso,
+    trial_joint: usize,
+    saved: f64,
 }
 
 impl FkCache {
-    /// A cache at `q` (allocates its buffers once).
+    /// A cache at `q`.
     pub fn new(chain: &Chain, q: &[f64]) -> Self {
         let local: Vec<Iso> = chain
             .joints
@@ -64,52 +68,51 @@ impl FkCache {
         Self {
             q: q.to_vec(),
             local,
+            trial: frames.clone(),
             frames,
+            trial_local: Iso::identity(),
+            trial_joint: 0,
+            saved: q.first().copied().unwrap_or(0.0),
         }
     }
 
-    /// Moves the cache to `q` (recomputes from the first joint that changed).
-    pub fn reset(&mut self, chain: &Chain, q: &[f64]) {
-        let Some(first) = self.q.iter().zip(q).position(|(a, b)| a != b) else {
-            return;
-        };
-        self.q.copy_from_slice(q);
-        for (i, (joint, &v)) in chain.joints.iter().zip(q).enumerate().skip(first) {
-            self.local[i] = joint_local(joint, v);
-            self.frames[i + 1] = self.frames[i] * self.local[i];
-        }
+    /// The current joint values (during a trial: with the trial value).
+    pub fn q(&self) -> &[f64] {
+        &self.q
     }
 
-    /// The pose of `last_from_x` (a frame fixed to the last joint's child frame) at the cached
-    /// state.
-    #[inline]
-    pub fn pose(&self, last_from_x: &Iso) -> Iso {
-        self.frames[self.frames.len() - 1] * last_from_x
-    }
-
-    /// The pose of `last_from_x` if joint `i` had value `v`, without changing the cache.
-    #[inline]
-    pub fn pose_with(&self, chain: &Chain, i: usize, v: f64, last_from_x: &Iso) -> Iso {
-        let mut pose = self.frames[i] * joint_local(&chain.joints[i], v);
-        for local in &self.local[i + 1..] {
-            pose *= local;
-        }
-        pose * last_from_x
-    }
-
-    /// Sets joint `i` to `v` and updates the frames after it.
-    #[inline]
-    pub fn set(&mut self, chain: &Chain, i: usize, v: f64) {
-        self.q[i] = v;
-        self.local[i] = joint_local(&chain.joints[i], v);
-        for k in i..chain.dof() {
-            self.frames[k + 1] = self.frames[k] * self.local[k];
-        }
-    }
-
-    /// The cached frames (`dof + 1` of them).
+    /// The frames at the current state (`dof + 1` of them).
     pub fn frames(&self) -> &[Iso] {
         &self.frames
+    }
+
+    /// Tries joint `i` at value `v`: returns the joint values and frames of the trial state.
+    /// Follow with [`FkCache::accept`] or [`FkCache::reject`].
+    #[inline]
+    pub fn try_joint(&mut self, chain: &Chain, i: usize, v: f64) -> (&[f64], &[Iso]) {
+        self.trial_joint = i;
+        self.saved = self.q[i];
+        self.q[i] = v;
+        self.trial_local = joint_local(&chain.joints[i], v);
+        self.trial[..=i].copy_from_slice(&self.frames[..=i]);
+        self.trial[i + 1] = self.trial[i] * self.trial_local;
+        for k in i + 1..self.local.len() {
+            self.trial[k + 1] = self.trial[k] * self.local[k];
+        }
+        (&self.q, &self.trial)
+    }
+
+    /// Makes the last trial the current state.
+    #[inline]
+    pub fn accept(&mut self) {
+        self.local[self.trial_joint] = self.trial_local;
+        std::mem::swap(&mut self.frames, &mut self.trial);
+    }
+
+    /// Discards the last trial.
+    #[inline]
+    pub fn reject(&mut self) {
+        self.q[self.trial_joint] = self.saved;
     }
 }
 

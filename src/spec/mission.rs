@@ -4,7 +4,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::common::{ObstacleSpec, RobotSpec};
+use super::common::{ObstacleSpec, PostureRef, RobotSpec};
 use super::platform::PlatformSpec;
 use super::settings::{DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec};
 use super::units::{Angle, Length};
@@ -27,6 +27,10 @@ pub struct MissionSpec {
     /// Mission-wide observation constraints; each target may override any of them.
     #[serde(default)]
     pub observation: ObservationSpec,
+    /// A posture the arm moves to before the first target (where it surveys the fixture, and
+    /// where perception sources capture their image); the first target's motion counts from it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub survey: Option<PostureRef>,
     /// Obstacles added to the platform's scene (the fixture), in the world frame.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub scene: Vec<ObstacleSpec>,

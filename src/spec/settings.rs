@@ -152,6 +152,8 @@ pub struct RefineSpec {
     pub max_iterations: u32,
     /// Trust region: largest change of any joint in one iteration.
     pub trust_region: Angle,
+    /// How many of the best candidates are refined (the planner rarely needs more).
+    pub candidates: u32,
 }
 
 impl Default for RefineSpec {
@@ -159,8 +161,9 @@ impl Default for RefineSpec {
         Self {
             enabled: true,
             mode: RefineMode::Quality,
-            max_iterations: 4,
+            max_iterations: 3,
             trust_region: Angle(0.1),
+            candidates: 4,
         }
     }
 }

@@ -2,4 +2,5 @@
 
 mod common;
 mod fk;
+mod solver;
 mod specs;

@@ -1,0 +1,183 @@
+//! `cylrun solve`: the viewpoint stage alone — ranked candidates per target, with costs,
+//! constraint values, margins and timings.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use super::validate::print_errors;
+use super::{Exit, MessageFormat};
+use crate::mission::load_mission;
+use crate::pipeline::{CandidateReport, Solved, mission_scene, mission_world, solve_target};
+use crate::search::SearchStats;
+
+/// One target's result as printed.
+#[derive(Serialize)]
+struct TargetReport {
+    id: String,
+    outcome: &'static str,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    violated: Vec<&'static str>,
+    start_joints_rad: Vec<f64>,
+    candidates: Vec<CandidateReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    best_infeasible: Option<CandidateReport>,
+    search: SearchStats,
+    search_ms: f64,
+    refine_ms: f64,
+}
+
+/// Runs the viewpoint stage for every target (or one), each from the previous target's best
+/// candidate, as the mission would if every inspection reached it.
+pub fn run(spec: &Path, only: Option<&str>, json: bool) -> Exit {
+    let mission = match load_mission(spec) {
+        Ok(m) => m,
+        Err(errors) => {
+            print_errors(&errors, MessageFormat::Human);
+            return Exit::InvalidInput;
+        }
+    };
+    if let Some(id) = only
+        && !mission.targets.iter().any(|t| t.id == id)
+    {
+        let ids: Vec<&str> = mission.targets.iter().map(|t| t.id.as_str()).collect();
+        eprintln!(
+            "cylrun: no target `{id}` in {} (targets: {})",
+            spec.display(),
+            ids.join(", ")
+        );
+        return Exit::InvalidInput;
+    }
+    let needs_world = mission
+        .targets
+        .iter()
+        .any(|t| t.constraints.scene_clearance_min_m.is_some());
+    let world = if needs_world {
+        match mission_world(&mission, &mission_scene(&mission)) {
+            Ok(w) => Some(Arc::new(w)),
+            Err(e) => {
+                eprintln!("cylrun: {e}");
+                return Exit::InvalidInput;
+            }
+        }
+    } else {
+        None
+    };
+    let mut current = mission
+        .survey
+        .clone()
+        .unwrap_or_else(|| mission.start.clone());
+    let mut reports = Vec::new();
+    let mut all_feasible = true;
+    for task in &mission.targets {
+        let Some(target) = task.known_target() else {
+            continue;
+        };
+        let solution = solve_target(&mission, task, target, &current, world.clone());
+        let candidates = solution.candidate_reports();
+        let (outcome, violated, best_infeasible) = match &solution.outcome {
+            Solved::Candidates(list) => {
+                if let Some(first) = list.first()
+                    && only.is_none_or(|id| id == task.id)
+                {
+                    current = first.candidate.q.clone();
+                }
+                ("feasible", Vec::new(), None)
+            }
+            Solved::NoFeasibleView { best, violated } => {
+                all_feasible = false;
+                (
+                    "no_feasible_view",
+                    violated.clone(),
+                    Some(solution.report(0, best, None)),
+                )
+            }
+        };
+        if only.is_some_and(|id| id != task.id) {
+            continue;
+        }
+        reports.push(TargetReport {
+            id: task.id.clone(),
+            outcome,
+            violated,
+            start_joints_rad: solution.graph.q_ref().to_vec(),
+            candidates,
+            best_infeasible,
+            search: solution.stats.clone(),
+            search_ms: solution.search_s * 1e3,
+            refine_ms: solution.refine_s * 1e3,
+        });
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&reports).unwrap_or_default()
+        );
+    } else {
+        for r in &reports {
+            print_table(r);
+        }
+    }
+    if all_feasible {
+        Exit::Success
+    } else {
+        Exit::TargetFailed
+    }
+}
+
+fn term(c: &CandidateReport, name: &str) -> f64 {
+    c.terms
+        .iter()
+        .find(|t| t.name == name)
+        .map_or(f64::NAN, |t| t.value)
+}
+
+fn print_table(r: &TargetReport) {
+    println!(
+        "{}: {} — search {:.2} ms ({} evaluations, {}/{} seeds feasible), refine {:.2} ms",
+        r.id,
+        r.outcome,
+        r.search_ms,
+        r.search.evaluations,
+        r.search.feasible_seeds,
+        r.search.seeds,
+        r.refine_ms
+    );
+    if !r.violated.is_empty() {
+        println!("  violated: {}", r.violated.join(", "));
+    }
+    let rows: Vec<&CandidateReport> = r
+        .candidates
+        .iter()
+        .chain(r.best_infeasible.as_ref())
+        .collect();
+    println!(
+        "  {:>4} {:>9} {:>9} {:>9} {:>7} {:>7} {:>8} {:>6} {:>6}  joints (rad)",
+        "rank", "J_hard", "J_qual", "before", "axis°", "lat mm", "d mm", "gaze°", "slack"
+    );
+    for c in rows {
+        let before = c
+            .refinement
+            .as_ref()
+            .map_or("-".to_owned(), |x| format!("{:.4}", x.before.quality));
+        let joints: Vec<String> = c.joints_rad.iter().map(|v| format!("{v:+.3}")).collect();
+        println!(
+            "  {:>4} {:>9.3e} {:>9.4} {:>9} {:>7.2} {:>7.2} {:>8.1} {:>6.2} {:>6.3}  [{}]",
+            if c.rank == 0 {
+                "best".to_owned()
+            } else {
+                c.rank.to_string()
+            },
+            c.hard_cost,
+            c.quality_cost,
+            before,
+            term(c, "axis_error").to_degrees(),
+            term(c, "lateral_error") * 1e3,
+            term(c, "axial_distance") * 1e3,
+            term(c, "gaze").to_degrees(),
+            c.min_slack,
+            joints.join(", ")
+        );
+    }
+}

@@ -1,0 +1,483 @@
+//! The compiled constraint graph of one target: typed terms evaluated from one FK pass of the
+//! camera, hard (priority 0) and soft (priority 1), weighted (§III-E).
+
+use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use super::cost::Cost;
+use crate::collision::CollisionWorld;
+use crate::observe::{Constraints, Target, gaze_error_of, optical_axis};
+use crate::robot::{Chain, Iso};
+use crate::spec::{HardWeightsSpec, QualityWeightsSpec};
+
+/// The values of every term at one state (all SI; a term a mission did not add is `None`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Terms {
+    /// e_axis, rad.
+    pub axis_error: f64,
+    /// e_lat, m.
+    pub lateral_error: f64,
+    /// d_axial, m.
+    pub axial_distance: f64,
+    /// e_gaze, rad.
+    pub gaze_error: f64,
+    /// E_bound (eq:bound_cost).
+    pub bound: f64,
+    /// E_motion.
+    pub motion: f64,
+    /// E_wrist.
+    pub wrist: f64,
+    /// E_limit (eq:limit_margin).
+    pub limit: f64,
+    /// Distance from the robot to the nearest scene obstacle, m (clearance term only).
+    pub clearance: Option<f64>,
+    /// Depth of the bottom centre along the optical axis, m (acuity term only).
+    pub bottom_depth: Option<f64>,
+}
+
+/// The per-joint terms of a state: E_bound, E_motion, E_wrist and E_limit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointTerms {
+    /// E_bound (eq:bound_cost).
+    pub bound: f64,
+    /// E_motion.
+    pub motion: f64,
+    /// E_wrist.
+    pub wrist: f64,
+    /// E_limit (eq:limit_margin).
+    pub limit: f64,
+}
+
+impl std::ops::Add for JointTerms {
+    type Output = Self;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        Self {
+            bound: self.bound + o.bound,
+            motion: self.motion + o.motion,
+            wrist: self.wrist + o.wrist,
+            limit: self.limit + o.limit,
+        }
+    }
+}
+
+impl std::ops::Sub for JointTerms {
+    type Output = Self;
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        Self {
+            bound: self.bound - o.bound,
+            motion: self.motion - o.motion,
+            wrist: self.wrist - o.wrist,
+            limit: self.limit - o.limit,
+        }
+    }
+}
+
+/// The camera's centre and unit optical axis in the base frame: all the observation terms need.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// p_c.
+    pub position: Vector3<f64>,
+    /// z_c.
+    pub axis: Vector3<f64>,
+}
+
+/// A scene-clearance requirement at the goal state.
+#[derive(Clone)]
+pub struct ClearanceTerm {
+    /// The world to measure in.
+    pub world: Arc<CollisionWorld>,
+    /// The smallest allowed distance, m.
+    pub min: f64,
+}
+
+/// One target's terms, ready to evaluate.
+#[derive(Clone)]
+pub struct Graph {
+    /// The target in the base frame, axis facing away from the camera at compile time.
+    pub target: Target,
+    /// The observation constraints.
+    pub constraints: Constraints,
+    /// Hard-cost weights.
+    pub hard: HardWeightsSpec,
+    /// Quality-cost weights.
+    pub quality: QualityWeightsSpec,
+    q_ref: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    range: Vec<f64>,
+    inv_range: Vec<f64>,
+    cos_axis_max: f64,
+    wrist: Vec<bool>,
+    last_from_camera: Iso,
+    proxy: Vector3<f64>,
+    clearance: Option<ClearanceTerm>,
+}
+
+/// What the graph is compiled from.
+pub struct GraphInput<'a> {
+    /// The chain (limits).
+    pub chain: &'a Chain,
+    /// The camera in the last joint's child frame.
+    pub last_from_camera: Iso,
+    /// The target in the base frame (before the camera-side check).
+    pub target: Target,
+    /// The target's constraints.
+    pub constraints: Constraints,
+    /// The state motion economy is measured from (the current state).
+    pub q_ref: &'a [f64],
+    /// Indices of the wrist joints.
+    pub wrist_joints: &'a [usize],
+    /// Hard-cost weights.
+    pub hard: HardWeightsSpec,
+    /// Quality-cost weights.
+    pub quality: QualityWeightsSpec,
+    /// The scene for the optional clearance term.
+    pub world: Option<Arc<CollisionWorld>>,
+}
+
+/// `wrap(x)` to (−π, π]; joint differences are within a few turns, so subtracting turns is
+/// faster than a floating-point remainder in the inner loop.
+#[inline]
+pub fn wrap(mut x: f64) -> f64 {
+    if !x.is_finite() {
+        return x;
+    }
+    while x > PI {
+        x -= TAU;
+    }
+    while x <= -PI {
+        x += TAU;
+    }
+    x
+}
+
+#[inline]
+fn pos(x: f64) -> f64 {
+    x.max(0.0)
+}
+
+impl Graph {
+    /// Compiles a mission target against the mission's robot and weights, measuring motion
+    /// from `q_ref` (the current state).
+    pub fn for_task(
+        mission: &crate::mission::Mission,
+        task: &crate::mission::TargetTask,
+        target: Target,
+        q_ref: &[f64],
+        world: Option<Arc<CollisionWorld>>,
+    ) -> Self {
+        Self::compile(GraphInput {
+            chain: &mission.robot.chain,
+            last_from_camera: mission.robot.last_from_camera,
+            target,
+            constraints: task.constraints.clone(),
+            q_ref,
+            wrist_joints: &mission.wrist_joints,
+            hard: mission.solver.weights.hard.clone(),
+            quality: mission.solver.weights.quality.clone(),
+            world,
+        })
+    }
+
+    /// Compiles a target: applies the camera-side consistency check at `q_ref` and fixes every
+    /// quantity that does not depend on the state.
+    pub fn compile(input: GraphInput<'_>) -> Self {
+        let chain = input.chain;
+        let start = crate::robot::FkCache::new(chain, input.q_ref);
+        let camera = start.frames()[chain.dof()] * input.last_from_camera;
+        let target = input.target.facing(&camera.translation.vector);
+        let proxy = input.constraints.gaze_proxy(&target);
+        let clearance = match (input.world, input.constraints.scene_clearance_min_m) {
+            (Some(world), Some(min)) => Some(ClearanceTerm { world, min }),
+            _ => None,
+        };
+        let cos_axis_max = input.constraints.axis_max_rad.cos();
+        let mut wrist = vec![false; chain.dof()];
+        for &i in input.wrist_joints {
+            if let Some(w) = wrist.get_mut(i) {
+                *w = true;
+            }
+        }
+        Self {
+            target,
+            constraints: input.constraints,
+            hard: input.hard,
+            quality: input.quality,
+            q_ref: input.q_ref.to_vec(),
+            lower: chain.joints.iter().map(|j| j.lower).collect(),
+            upper: chain.joints.iter().map(|j| j.upper).collect(),
+            range: chain.joints.iter().map(|j| j.range()).collect(),
+            inv_range: chain.joints.iter().map(|j| 1.0 / j.range()).collect(),
+            cos_axis_max,
+            wrist,
+            last_from_camera: input.last_from_camera,
+            proxy,
+            clearance,
+        }
+    }
+
+    /// The camera pose at a state whose chain frames are `frames`.
+    #[inline]
+    pub fn camera(&self, frames: &[Iso]) -> Iso {
+        frames[frames.len() - 1] * self.last_from_camera
+    }
+
+    /// The state motion economy is measured from.
+    pub fn q_ref(&self) -> &[f64] {
+        &self.q_ref
+    }
+
+    /// Evaluates every term and both costs at `q` (with chain frames `frames` from FK).
+    /// Allocates nothing.
+    #[inline]
+    pub fn evaluate(&self, q: &[f64], frames: &[Iso]) -> (Cost, Terms) {
+        self.evaluate_against(q, frames, None)
+            .unwrap_or((Cost::new(f64::INFINITY, f64::INFINITY), self.empty_terms()))
+    }
+
+    /// Like [`Graph::evaluate`], but returns `None` as soon as the state cannot beat
+    /// `incumbent` lexicographically (its hard cost is already larger), skipping the quality
+    /// terms: the inner loop of the search spends most trials on such states.
+    #[inline]
+    pub fn evaluate_against(
+        &self,
+        q: &[f64],
+        frames: &[Iso],
+        incumbent: Option<&Cost>,
+    ) -> Option<(Cost, Terms)> {
+        let camera = self.camera(frames);
+        let view = View {
+            position: camera.translation.vector,
+            axis: optical_axis(&camera),
+        };
+        self.evaluate_view(q, &view, Some(frames), incumbent)
+    }
+
+    /// Whether evaluation needs every chain frame (a clearance term) rather than the camera
+    /// view alone.
+    pub fn needs_frames(&self) -> bool {
+        self.clearance.is_some()
+    }
+
+    /// The core of evaluation from the camera view; `frames` are needed only when
+    /// [`Graph::needs_frames`] (without them the clearance term counts as unmet).
+    #[inline]
+    pub fn evaluate_view(
+        &self,
+        q: &[f64],
+        view: &View,
+        frames: Option<&[Iso]>,
+        incumbent: Option<&Cost>,
+    ) -> Option<(Cost, Terms)> {
+        self.evaluate_parts(view, self.joint_sums(q), frames, incumbent)
+    }
+
+    /// The per-joint terms (E_bound, E_motion, E_wrist and E_limit contributions) of joint `i`
+    /// at value `v`: a coordinate move changes only its own joint's share.
+    #[inline]
+    pub fn joint_terms(&self, i: usize, v: f64) -> JointTerms {
+        let inv = self.inv_range[i];
+        let below = pos(self.lower[i] - v) * inv;
+        let above = pos(v - self.upper[i]) * inv;
+        let delta = wrap(v - self.q_ref[i]) * inv;
+        let motion = delta * delta;
+        let margin = (v - self.lower[i]).min(self.upper[i] - v) * inv;
+        let short = pos(self.quality.limit_margin - margin);
+        JointTerms {
+            bound: below * below + above * above,
+            motion,
+            wrist: if self.wrist[i] { motion } else { 0.0 },
+            limit: short * short,
+        }
+    }
+
+    /// The per-joint terms summed over the chain.
+    #[inline]
+    pub fn joint_sums(&self, q: &[f64]) -> JointTerms {
+        q.iter()
+            .enumerate()
+            .fold(JointTerms::default(), |acc, (i, &v)| {
+                acc + self.joint_terms(i, v)
+            })
+    }
+
+    /// Evaluation from the camera view and the summed per-joint terms.
+    #[inline]
+    pub fn evaluate_parts(
+        &self,
+        view: &View,
+        joints: JointTerms,
+        frames: Option<&[Iso]>,
+        incumbent: Option<&Cost>,
+    ) -> Option<(Cost, Terms)> {
+        let (p, z) = (&view.position, &view.axis);
+        let c = &self.constraints;
+        let a = self.target.axis.into_inner();
+        let offset = p - self.target.opening;
+        let axial_distance = -offset.dot(&a);
+        let lateral_error = (offset + a * axial_distance).norm();
+        let cos_axis = z.dot(&a).clamp(-1.0, 1.0);
+        // acos only when it matters: a violated axis bound, or a surviving quality evaluation.
+        let mut axis_error = f64::NAN;
+        let mut axis = || {
+            if axis_error.is_nan() {
+                axis_error = cos_axis.acos();
+            }
+            axis_error
+        };
+        let JointTerms {
+            bound,
+            motion,
+            wrist,
+            limit,
+        } = joints;
+        let clearance = self
+            .clearance
+            .as_ref()
+            .map(|term| frames.map_or(0.0, |frames| term.world.clearance_at(frames, term.min)));
+        let bottom_depth = c
+            .bottom_depth_max_m
+            .map(|_| (self.target.bottom() - p).dot(z));
+        let h = &self.hard;
+        let axis_v = if cos_axis >= self.cos_axis_max {
+            0.0
+        } else {
+            pos(axis() - c.axis_max_rad)
+        };
+        let lateral_v = pos(lateral_error - c.lateral_max_m);
+        let near_v = pos(c.standoff_min_m - axial_distance);
+        let far_v = pos(axial_distance - c.standoff_max_m);
+        let mut hard = h.axis * axis_v * axis_v
+            + h.lateral * lateral_v * lateral_v
+            + h.standoff * (near_v * near_v + far_v * far_v)
+            + h.bounds * bound;
+        if let (Some(d), Some(term)) = (clearance, &self.clearance) {
+            let v = pos(term.min - d);
+            hard += h.clearance * v * v;
+        }
+        if let (Some(z), Some(max)) = (bottom_depth, c.bottom_depth_max_m) {
+            let v = pos(z - max);
+            hard += h.acuity * v * v;
+        }
+        // Quality terms are non-negative: a partial sum at or above the incumbent's quality
+        // (at equal hard cost) already loses, so the expensive terms come last.
+        let loses = |hard: f64, partial: f64| {
+            incumbent.is_some_and(|best| {
+                hard > best.hard || (hard == best.hard && partial >= best.quality)
+            })
+        };
+        if incumbent.is_some_and(|best| hard > best.hard) {
+            return None;
+        }
+
+        let w = &self.quality;
+        let standoff = axial_distance - c.standoff_desired_m;
+        let mut quality = w.motion * motion
+            + w.wrist * wrist
+            + w.limit * limit
+            + w.lateral * lateral_error * lateral_error
+            + w.standoff * standoff * standoff;
+        if loses(hard, quality) {
+            return None;
+        }
+        let axis_error = axis();
+        quality += w.axis * axis_error * axis_error;
+        if loses(hard, quality) {
+            return None;
+        }
+        let gaze = gaze_error_of(p, z, &self.proxy);
+        quality += w.gaze * gaze * gaze;
+        let terms = Terms {
+            axis_error,
+            lateral_error,
+            axial_distance,
+            gaze_error: gaze,
+            bound,
+            motion,
+            wrist,
+            limit,
+            clearance,
+            bottom_depth,
+        };
+        Some((Cost::new(hard, quality), terms))
+    }
+
+    fn empty_terms(&self) -> Terms {
+        Terms {
+            axis_error: f64::NAN,
+            lateral_error: f64::NAN,
+            axial_distance: f64::NAN,
+            gaze_error: f64::NAN,
+            bound: f64::NAN,
+            motion: f64::NAN,
+            wrist: f64::NAN,
+            limit: f64::NAN,
+            clearance: None,
+            bottom_depth: None,
+        }
+    }
+
+    /// Evaluates a single state, computing its FK (outside the inner loop: allocates).
+    pub fn evaluate_state(&self, chain: &Chain, q: &[f64]) -> (Cost, Terms) {
+        let cache = crate::robot::FkCache::new(chain, q);
+        self.evaluate(q, cache.frames())
+    }
+
+    /// The smallest normalized slack of the observation constraints at `terms` (see
+    /// [`Constraints::slacks`]): 1 at the centre of `C_obs`, 0 on its boundary. This is what
+    /// execution error eats into; joint limits stay hard boxes.
+    pub fn min_slack(&self, terms: &Terms) -> f64 {
+        let g = crate::observe::ObservationGeometry {
+            axis_error: terms.axis_error,
+            axial_distance: terms.axial_distance,
+            lateral_error: terms.lateral_error,
+        };
+        self.constraints
+            .slacks(&g)
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Joint limits and ranges, in chain order.
+    pub fn limits(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.lower, &self.upper, &self.range)
+    }
+
+    /// The wrist mask of E_wrist.
+    pub fn wrist_mask(&self) -> &[bool] {
+        &self.wrist
+    }
+
+    /// The camera in the last joint's child frame.
+    pub fn last_from_camera(&self) -> &Iso {
+        &self.last_from_camera
+    }
+
+    /// The gaze proxy point p_proxy.
+    pub fn proxy(&self) -> &Vector3<f64> {
+        &self.proxy
+    }
+
+    /// The clearance term, if the mission added one.
+    pub fn clearance_term(&self) -> Option<&ClearanceTerm> {
+        self.clearance.as_ref()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_maps_into_the_half_open_interval() {
+        assert!((wrap(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap(-PI) - PI).abs() < 1e-12);
+        assert!((wrap(0.5) - 0.5).abs() < 1e-15);
+        assert!((wrap(-TAU + 0.25) - 0.25).abs() < 1e-12);
+    }
+}

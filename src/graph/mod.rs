@@ -1,0 +1,19 @@
+//! The constraint graph (§III-E): compiling a target yields typed terms evaluated from one FK
+//! pass of the camera — axis error, lateral offset, standoff bounds and joint bounds (hard,
+//! priority 0); motion economy, wrist motion, joint-limit margin, axis, lateral and standoff
+//! quality and gaze (soft, priority 1); and optional hard terms a mission adds (scene
+//! clearance at the goal, an acuity bound). Evaluation returns `(J_hard, J_quality)` and the
+//! per-term values, and allocates nothing.
+//!
+//! Default weights (the paper gives none; measured on the benchmark set, see README):
+//! hard `w_a 1/rad², w_l 25/m², w_s 25/m², w_b 10`; quality `w_m 1, w_w 0.5, w_j 1` with
+//! `m̄₀ = 0.1`, `w_a 10/rad², w_l 4000/m², w_s 10/m², w_g 10/rad²`, gaze proxy at the bottom
+//! centre.
+
+mod compiled;
+mod cost;
+mod table;
+
+pub use compiled::{ClearanceTerm, Graph, GraphInput, JointTerms, Terms, View, wrap};
+pub use cost::Cost;
+pub use table::{Priority, TermValue};

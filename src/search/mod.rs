@@ -1,0 +1,199 @@
+//! Feasibility-first multistart joint-space search (§III-E): derivative-free coordinate direct
+//! search from seeds around q0, compared lexicographically by `(J_hard, J_quality)`, returning
+//! the N best distinct feasible configurations (eq:candidate_set).
+//!
+//! Input: a compiled [`Graph`], the chain, the seed centre and [`SearchSettings`]. Output: a
+//! [`SearchResult`] — ranked candidates, or the no-feasible-view outcome with the best state
+//! and the hard terms it violates. Seeds run in parallel; every seed's random draws are made up
+//! front from the spec's seed, so the result is bit-identical for any number of threads.
+
+mod coordinate;
+mod select;
+mod sweep;
+
+use std::time::Instant;
+
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use serde::Serialize;
+
+pub use coordinate::{SeedRun, Trial, coordinate_search};
+pub use select::{distinct, normalized_distance};
+
+use crate::graph::{Cost, Graph, Terms};
+
+use crate::robot::Chain;
+use crate::spec::SolverSpec;
+
+/// Search settings in SI units; defaults are the paper's experiment settings (§IV-A).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchSettings {
+    /// Number of seeds (the first is the centre itself).
+    pub seeds: usize,
+    /// Seeds are uniform within this many radians of the centre, per joint.
+    pub seed_radius: f64,
+    /// Coordinate updates per seed at most.
+    pub max_updates: u32,
+    /// Initial step, rad.
+    pub step_initial: f64,
+    /// A seed stops once its step falls below this, rad.
+    pub step_min: f64,
+    /// Candidates kept, N.
+    pub candidates: usize,
+    /// Minimum range-normalized joint distance between kept candidates.
+    pub distinct_min: f64,
+    /// RNG seed.
+    pub rng_seed: u64,
+}
+
+impl Default for SearchSettings {
+    fn default() -> Self {
+        Self::from(&SolverSpec::default())
+    }
+}
+
+impl From<&SolverSpec> for SearchSettings {
+    fn from(s: &SolverSpec) -> Self {
+        Self {
+            seeds: s.seeds as usize,
+            seed_radius: s.seed_radius.si(),
+            max_updates: s.max_updates,
+            step_initial: s.step_initial.si(),
+            step_min: s.step_min.si(),
+            candidates: s.candidates as usize,
+            distinct_min: s.distinct_min,
+            rng_seed: s.rng_seed,
+        }
+    }
+}
+
+/// A ranked configuration.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Candidate {
+    /// Joint values, chain order.
+    pub q: Vec<f64>,
+    /// Its lexicographic cost.
+    pub cost: Cost,
+    /// Its term values.
+    pub terms: Terms,
+    /// The seed it came from.
+    pub seed: usize,
+}
+
+/// What the search found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SearchOutcome {
+    /// At least one feasible configuration: the best distinct ones, best first.
+    Feasible(Vec<Candidate>),
+    /// No seed reached feasibility: the lexicographically best state and what it violates.
+    NoFeasibleView {
+        /// The best state found.
+        best: Candidate,
+        /// The hard terms it violates.
+        violated: Vec<&'static str>,
+    },
+}
+
+/// Counters of one search.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SearchStats {
+    /// Seeds run.
+    pub seeds: usize,
+    /// Seeds that ended feasible.
+    pub feasible_seeds: usize,
+    /// Cost evaluations (one FK pass each).
+    pub evaluations: u64,
+    /// Coordinate updates.
+    pub updates: u64,
+    /// Wall time, seconds.
+    pub elapsed_s: f64,
+}
+
+/// The outcome with its counters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchResult {
+    /// Candidates or the best infeasible state.
+    pub outcome: SearchOutcome,
+    /// Counters.
+    pub stats: SearchStats,
+}
+
+/// The seeds: the centre, then uniform draws within `seed_radius` of it, clamped to the limits.
+pub fn seeds(chain: &Chain, center: &[f64], settings: &SearchSettings) -> Vec<Vec<f64>> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(settings.rng_seed);
+    let r = settings.seed_radius;
+    (0..settings.seeds)
+        .map(|k| {
+            let mut q = center.to_vec();
+            if k > 0 && r > 0.0 {
+                for v in &mut q {
+                    *v += rng.random_range(-r..=r);
+                }
+            }
+            chain.clamp(&mut q);
+            q
+        })
+        .collect()
+}
+
+/// Runs the multistart search.
+pub fn search(
+    graph: &Graph,
+    chain: &Chain,
+    center: &[f64],
+    settings: &SearchSettings,
+) -> SearchResult {
+    let started = Instant::now();
+    let starts = seeds(chain, center, settings);
+    let runs: Vec<SeedRun> = starts
+        .par_iter()
+        .map(|q| coordinate_search(graph, chain, q, settings))
+        .collect();
+    let stats = SearchStats {
+        seeds: runs.len(),
+        feasible_seeds: runs.iter().filter(|r| r.cost.feasible()).count(),
+        evaluations: runs.iter().map(|r| u64::from(r.evaluations)).sum(),
+        updates: runs.iter().map(|r| u64::from(r.updates)).sum(),
+        elapsed_s: started.elapsed().as_secs_f64(),
+    };
+    let mut candidates: Vec<Candidate> = runs
+        .into_iter()
+        .enumerate()
+        .map(|(seed, run)| Candidate {
+            q: run.q,
+            cost: run.cost,
+            terms: run.terms,
+            seed,
+        })
+        .collect();
+    // Stable sort: ties keep seed order, so the ranking is deterministic.
+    candidates.sort_by(|a, b| a.cost.lex_cmp(&b.cost));
+    let outcome = match candidates.first() {
+        Some(best) if best.cost.feasible() => {
+            let feasible: Vec<Candidate> = candidates
+                .into_iter()
+                .filter(|c| c.cost.feasible())
+                .collect();
+            SearchOutcome::Feasible(distinct(feasible, graph, settings))
+        }
+        Some(best) => SearchOutcome::NoFeasibleView {
+            violated: graph.violated(&best.terms),
+            best: best.clone(),
+        },
+        // Zero seeds (a spec validation prevents it): report the centre itself.
+        None => {
+            let (cost, terms) = graph.evaluate_state(chain, center);
+            SearchOutcome::NoFeasibleView {
+                violated: graph.violated(&terms),
+                best: Candidate {
+                    q: center.to_vec(),
+                    cost,
+                    terms,
+                    seed: 0,
+                },
+            }
+        }
+    };
+    SearchResult { outcome, stats }
+}

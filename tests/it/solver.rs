@@ -1,0 +1,225 @@
+//! The viewpoint stage: feasibility-first search and Clarabel refinement on real missions.
+
+use cylrun::graph::Graph;
+use cylrun::mission::{Mission, load_mission};
+use cylrun::observe::{Target, camera_fk, observation_geometry};
+use cylrun::refine::{RefineSettings, refine};
+use cylrun::search::{SearchOutcome, SearchSettings, search};
+use cylrun::spec::RefineMode;
+use nalgebra::{Unit, Vector3};
+
+use super::common::at;
+
+fn mission(spec: &str) -> Mission {
+    load_mission(&at(spec)).unwrap_or_else(|e| panic!("{spec}: {e:?}"))
+}
+
+fn graph_for(m: &Mission, index: usize, target: Target, q_ref: &[f64]) -> Graph {
+    Graph::for_task(m, &m.targets[index], target, q_ref, None)
+}
+
+fn start(m: &Mission) -> Vec<f64> {
+    m.survey.clone().unwrap_or_else(|| m.start.clone())
+}
+
+#[test]
+fn a_reachable_target_yields_candidates_inside_the_observation_region() {
+    let m = mission("specs/astm_bottom.yaml");
+    let q0 = start(&m);
+    for (i, task) in m.targets.iter().enumerate() {
+        let graph = graph_for(&m, i, task.known_target().expect("pose"), &q0);
+        let result = search(
+            &graph,
+            &m.robot.chain,
+            &q0,
+            &SearchSettings::from(&m.solver),
+        );
+        let SearchOutcome::Feasible(candidates) = result.outcome else {
+            panic!("{} should be reachable", task.id);
+        };
+        assert!(!candidates.is_empty() && candidates.len() <= 16);
+        for c in &candidates {
+            // Recompute from FK with the observation model itself, not the search's numbers.
+            let camera = camera_fk(&m.robot.chain, &c.q, &m.robot.tip_from_camera);
+            let g = observation_geometry(&camera, &graph.target);
+            assert!(task.constraints.contains(&g), "{}: {g:?}", task.id);
+            assert!(m.robot.chain.first_out_of_limits(&c.q).is_none());
+        }
+        // Ranked lexicographically.
+        assert!(
+            candidates
+                .windows(2)
+                .all(|w| !w[1].cost.better_than(&w[0].cost))
+        );
+    }
+}
+
+#[test]
+fn an_unreachable_target_is_a_no_feasible_view_outcome_with_violated_terms() {
+    let m = mission("specs/minimal.yaml");
+    let q0 = start(&m);
+    let far = Target {
+        opening: Vector3::new(1.5, 0.0, 0.2),
+        axis: Unit::new_normalize(Vector3::x()),
+        length: 0.055,
+        inner_radius: 0.025,
+        outer_radius: 0.03,
+    };
+    let graph = graph_for(&m, 0, far, &q0);
+    let result = search(
+        &graph,
+        &m.robot.chain,
+        &q0,
+        &SearchSettings::from(&m.solver),
+    );
+    match result.outcome {
+        SearchOutcome::NoFeasibleView { best, violated } => {
+            assert!(best.cost.hard > 0.0);
+            assert!(violated.contains(&"axial_distance"), "{violated:?}");
+        }
+        SearchOutcome::Feasible(_) => panic!("a target 1.5 m away is out of reach"),
+    }
+}
+
+#[test]
+fn search_results_are_identical_on_one_and_two_threads() {
+    let m = mission("specs/astm_bottom.yaml");
+    let q0 = start(&m);
+    let graph = graph_for(&m, 0, m.targets[0].known_target().expect("pose"), &q0);
+    let settings = SearchSettings::from(&m.solver);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| search(&graph, &m.robot.chain, &q0, &settings).outcome)
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(2));
+}
+
+#[test]
+fn refinement_never_worsens_the_lexicographic_cost() {
+    let m = mission("specs/astm_bottom.yaml");
+    let q0 = start(&m);
+    for mode in [RefineMode::Quality, RefineMode::Robust] {
+        let settings = RefineSettings {
+            mode,
+            ..RefineSettings::from(&m.solver.refine)
+        };
+        for (i, task) in m.targets.iter().enumerate() {
+            let graph = graph_for(&m, i, task.known_target().expect("pose"), &q0);
+            let SearchOutcome::Feasible(candidates) = search(
+                &graph,
+                &m.robot.chain,
+                &q0,
+                &SearchSettings::from(&m.solver),
+            )
+            .outcome
+            else {
+                panic!("{} feasible", task.id);
+            };
+            for c in candidates.iter().take(4) {
+                let r = refine(&graph, &m.robot.chain, c, &settings);
+                let rec = r.refinement.expect("refined");
+                assert!(rec.after.hard <= rec.before.hard, "{}: {rec:?}", task.id);
+                match mode {
+                    RefineMode::Quality => assert!(!rec.before.better_than(&rec.after), "{rec:?}"),
+                    RefineMode::Robust => {
+                        assert!(rec.min_slack_after >= rec.min_slack_before, "{rec:?}")
+                    }
+                }
+                // The refined state is still in C_obs by the observation model.
+                let camera = camera_fk(&m.robot.chain, &r.candidate.q, &m.robot.tip_from_camera);
+                assert!(
+                    task.constraints
+                        .contains(&observation_geometry(&camera, &graph.target))
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn robust_refinement_strictly_increases_the_smallest_slack() {
+    let m = mission("specs/astm_bottom.yaml");
+    let q0 = start(&m);
+    let task = &m.targets[2];
+    let graph = graph_for(&m, 2, task.known_target().expect("pose"), &q0);
+    let SearchOutcome::Feasible(candidates) = search(
+        &graph,
+        &m.robot.chain,
+        &q0,
+        &SearchSettings::from(&m.solver),
+    )
+    .outcome
+    else {
+        panic!("feasible");
+    };
+    let settings = RefineSettings {
+        mode: RefineMode::Robust,
+        ..RefineSettings::from(&m.solver.refine)
+    };
+    let r = refine(&graph, &m.robot.chain, &candidates[0], &settings);
+    let rec = r.refinement.expect("refined");
+    assert!(rec.min_slack_after > rec.min_slack_before + 1e-3, "{rec:?}");
+}
+
+#[test]
+fn optional_clearance_and_acuity_terms_hold_at_the_candidates() {
+    let m = mission("specs/inline_platform.yaml");
+    let q0 = start(&m);
+    let scene = cylrun::pipeline::mission_scene(&m);
+    let world = std::sync::Arc::new(cylrun::pipeline::mission_world(&m, &scene).expect("world"));
+    let task = &m.targets[0];
+    let graph = Graph::for_task(
+        &m,
+        task,
+        task.known_target().expect("pose"),
+        &q0,
+        Some(world),
+    );
+    assert!(graph.needs_frames());
+    let SearchOutcome::Feasible(candidates) = search(
+        &graph,
+        &m.robot.chain,
+        &q0,
+        &SearchSettings::from(&m.solver),
+    )
+    .outcome
+    else {
+        panic!("the inline mission's pipe is reachable");
+    };
+    let depth_max = task.constraints.bottom_depth_max_m.expect("acuity");
+    // 615 px · 1.8 mm / 3 px.
+    assert!((depth_max - 0.369).abs() < 1e-9);
+    for c in &candidates {
+        assert!(c.terms.clearance.expect("clearance term") >= 0.01 - 1e-12);
+        assert!(c.terms.bottom_depth.expect("acuity term") <= depth_max + 1e-12);
+    }
+}
+
+#[test]
+fn solve_prints_candidates_for_all_five_pipes() {
+    let out = super::common::cylrun(&["solve", "specs/astm_bottom.yaml"]);
+    let text = super::common::stdout(&out);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    for id in ["pipe_1", "pipe_2", "pipe_3", "pipe_4", "pipe_5"] {
+        assert!(text.contains(&format!("{id}: feasible")), "{text}");
+    }
+    let json = super::common::cylrun(&[
+        "solve",
+        "specs/astm_bottom.yaml",
+        "--target",
+        "pipe_4",
+        "--json",
+    ]);
+    let doc: serde_json::Value = serde_json::from_slice(&json.stdout).expect("json");
+    assert_eq!(doc[0]["id"], "pipe_4");
+    assert!(
+        doc[0]["candidates"][0]["terms"]
+            .as_array()
+            .is_some_and(|t| t.len() >= 10)
+    );
+}
