@@ -23,11 +23,11 @@ fn setup() -> (Mission, Graph, Vec<f64>) {
     };
     let task = &mission.targets[2];
     let center = mission
-        .seed_center
+        .survey
         .clone()
         .unwrap_or_else(|| mission.start.clone());
     let target = task.known_target().expect("pose target");
-    let graph = Graph::for_task(&mission, task, target, &mission.start, None);
+    let graph = Graph::for_task(&mission, task, target, &center, None);
     (mission, graph, center)
 }
 
@@ -54,10 +54,17 @@ fn benches(c: &mut Criterion) {
 
     let settings = SearchSettings::from(&mission.solver);
     c.bench_function("search_48_seeds", |b| {
-        b.iter(|| black_box(search(&graph, chain, black_box(&center), &settings)))
+        b.iter(|| {
+            black_box(search(
+                &graph,
+                chain,
+                black_box(std::slice::from_ref(&center)),
+                &settings,
+            ))
+        })
     });
 
-    let result = search(&graph, chain, &center, &settings);
+    let result = search(&graph, chain, std::slice::from_ref(&center), &settings);
     let SearchOutcome::Feasible(candidates) = result.outcome else {
         panic!("the benchmark target is feasible");
     };

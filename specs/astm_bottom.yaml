@@ -20,6 +20,10 @@ observation:
   standoff: { min: 80 mm, desired: 200 mm, max: 380 mm }
   rim_clearance: 2 mm           # r_clear
   visibility_min: 0.85          # V_min
+  # Beyond the paper: keep the arm, gripper and camera 1 cm from the fixture at the inspection
+  # state, so the search does not return views whose fingers touch a pipe (more than the
+  # planner's 5 mm padding, which grows boxes by up to 5·√3 mm at their corners).
+  clearance_min: 10 mm
 
 # The fixture, in the world frame (the table top). The rail is 600 mm long; each pipe's
 # closed end sits on its front face at x = 0.60 m.
@@ -52,3 +56,6 @@ targets:
 
 solver:
   rng_seed: 7
+  # Half the seeds around the survey posture as well: after a failed target the arm may be
+  # left far from the next pipe's views.
+  seed_around: [survey]

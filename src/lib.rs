@@ -6,12 +6,17 @@
 
 pub mod cli;
 pub mod collision;
+pub mod dispatch;
 pub mod graph;
 pub mod mission;
 pub mod observe;
 pub mod pipeline;
+pub mod plan;
 pub mod platform;
 pub mod refine;
+pub mod report;
 pub mod robot;
 pub mod search;
+pub mod sim;
 pub mod spec;
+pub mod verify;

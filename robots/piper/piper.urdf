@@ -35,10 +35,26 @@
     <limit lower="-2.618" upper="2.618" effort="100" velocity="5"/>
   </joint>
 
+  <!-- link2's bounding box (x -0.0315..0.3165, y -0.0648..0.0317, z ±0.0485) is split by
+       structure: the shoulder and elbow housings around the joint axes, the beam between them
+       (its deep section, down to y = -0.0648, only away from the shoulder: at the rest posture
+       the shoulder end sits just above the base). -->
   <link name="link2">
-    <collision name="upper_arm">
-      <origin xyz="0.1425 -0.01655 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><capsule radius="0.0485" length="0.251"/></geometry>
+    <collision name="shoulder_housing">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.032" length="0.097"/></geometry>
+    </collision>
+    <collision name="upper_arm_root">
+      <origin xyz="0.06 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.06 0.06"/></geometry>
+    </collision>
+    <collision name="upper_arm_beam">
+      <origin xyz="0.1725 -0.01655 0" rpy="0 0 0"/>
+      <geometry><box size="0.165 0.0965 0.06"/></geometry>
+    </collision>
+    <collision name="elbow_housing">
+      <origin xyz="0.28503 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0315" length="0.097"/></geometry>
     </collision>
   </link>
   <joint name="joint2" type="revolute">
@@ -49,10 +65,17 @@
     <limit lower="0" upper="3.14" effort="100" velocity="5"/>
   </joint>
 
+  <!-- link3's bounding box (x -0.0561..0.0299, y -0.2148..0.03, z -0.04..0.0408): the forearm
+       body, then the narrower wrist connector that enters link4 (SDK limits keep joint5 clear
+       of it). -->
   <link name="link3">
     <collision name="forearm">
-      <origin xyz="-0.0131 -0.0924 0.0004" rpy="-1.5707963267948966 0 0"/>
-      <geometry><capsule radius="0.042" length="0.1608"/></geometry>
+      <origin xyz="-0.0131 -0.081 0.0004" rpy="-1.5707963267948966 0 0"/>
+      <geometry><capsule radius="0.042" length="0.138"/></geometry>
+    </collision>
+    <collision name="wrist_connector">
+      <origin xyz="-0.0131 -0.1675 0.0004" rpy="-1.5707963267948966 0 0"/>
+      <geometry><capsule radius="0.03" length="0.035"/></geometry>
     </collision>
   </link>
   <joint name="joint3" type="revolute">
@@ -77,10 +100,16 @@
     <limit lower="-1.745" upper="1.745" effort="100" velocity="5"/>
   </joint>
 
+  <!-- link5's bounding box (x ±0.03, y -0.09..0.0235, z -0.0324..0.0285): the housing around
+       joint5's axis, then the arm toward the flange. -->
   <link name="link5">
-    <collision name="wrist2">
-      <origin xyz="0 -0.03325 -0.00195" rpy="0 0 0"/>
-      <geometry><box size="0.06 0.1135 0.0609"/></geometry>
+    <collision name="wrist2_housing">
+      <origin xyz="0 0 -0.00195" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.03" length="0.0609"/></geometry>
+    </collision>
+    <collision name="wrist2_arm">
+      <origin xyz="0 -0.0375 -0.00195" rpy="-1.5707963267948966 0 0"/>
+      <geometry><capsule radius="0.03" length="0.045"/></geometry>
     </collision>
   </link>
   <joint name="joint5" type="revolute">

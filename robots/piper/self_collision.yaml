@@ -42,6 +42,9 @@ disabled:
   b: link4
   reason: adjacent
 - a: link3
+  b: link5
+  reason: never
+- a: link3
   b: link6
   reason: never
 - a: link4

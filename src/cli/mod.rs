@@ -1,6 +1,7 @@
 //! The command line: clap definitions and one function per command. `main.rs` only calls
 //! [`main`]; every command returns an [`Exit`] code.
 
+mod run;
 mod schema;
 mod self_collision;
 mod solve;
@@ -45,6 +46,9 @@ pub enum MessageFormat {
 pub struct Cli {
     /// The mission to run (the main job).
     pub spec: Option<PathBuf>,
+    /// Report directory of the main job (default `reports/<mission>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// The command.
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -131,7 +135,7 @@ pub fn main() -> Exit {
             }),
             _,
         ) => self_collision::run(&urdf, &base, &tip, samples, seed, out.as_deref()),
-        (None, Some(spec)) => validate::main_job(&spec),
+        (None, Some(spec)) => run::run(&spec, cli.out.as_deref()),
         (None, None) => {
             eprintln!(
                 "cylrun: give a mission to run, e.g. `cylrun specs/astm_bottom.yaml`, or see `cylrun --help`"

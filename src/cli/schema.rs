@@ -3,6 +3,8 @@
 use std::path::Path;
 
 use super::Exit;
+use crate::dispatch::{ExecutionResult, JointState, Plan};
+use crate::report::Report;
 use crate::spec::{MissionSpec, PlatformSpec, schema_of};
 
 /// Every published schema: file name and document.
@@ -10,6 +12,13 @@ pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {
     vec![
         ("mission.schema.json", schema_of::<MissionSpec>()),
         ("platform.schema.json", schema_of::<PlatformSpec>()),
+        ("report.schema.json", schema_of::<Report>()),
+        ("plan.schema.json", schema_of::<Plan>()),
+        (
+            "execution_result.schema.json",
+            schema_of::<ExecutionResult>(),
+        ),
+        ("joint_state.schema.json", schema_of::<JointState>()),
     ]
 }
 

@@ -18,7 +18,7 @@ struct TargetReport {
     id: String,
     outcome: &'static str,
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    violated: Vec<&'static str>,
+    violated: Vec<String>,
     start_joints_rad: Vec<f64>,
     candidates: Vec<CandidateReport>,
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -84,23 +84,3 @@ pub fn run(files: &[PathBuf], format: MessageFormat) -> Exit {
         Exit::InvalidInput
     }
 }
-
-/// The main job. Until planning and execution land it validates the mission and says what it
-/// would run.
-pub fn main_job(spec: &Path) -> Exit {
-    match load_mission(spec) {
-        Ok(mission) => {
-            println!(
-                "mission `{}` is valid: {} target(s) on `{}`; the solver, planner and executor are not built yet, so nothing runs",
-                mission.name,
-                mission.targets.len(),
-                mission.platform.name
-            );
-            Exit::Success
-        }
-        Err(errors) => {
-            print_errors(&errors, MessageFormat::Human);
-            Exit::InvalidInput
-        }
-    }
-}

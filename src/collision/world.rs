@@ -100,7 +100,7 @@ fn tube(inner: f64, outer: f64, length: f64) -> SharedShape {
     SharedShape::compound(parts)
 }
 
-/// One robot shape riding on a chain frame.
+/// One robot shape riding on a chain frame: as modelled (self-collision) and padded (scene).
 #[derive(Clone)]
 struct RobotPart {
     body: usize,
@@ -108,16 +108,28 @@ struct RobotPart {
     frame_from_shape: Iso,
     shape: SharedShape,
     radius: f64,
+    padded: SharedShape,
+    padded_radius: f64,
 }
 
-/// One static obstacle.
+/// One static obstacle, with its axis-aligned bounding box in the base frame for culling
+/// (large boxes such as a table have useless bounding spheres).
 #[derive(Clone)]
 struct StaticPart {
     name: String,
     pose: Pose,
-    center: Vector3<f64>,
-    radius: f64,
+    min: Vector3<f64>,
+    max: Vector3<f64>,
     shape: SharedShape,
+}
+
+impl StaticPart {
+    /// Distance from a point to the bounding box (0 inside).
+    #[inline]
+    fn box_distance(&self, p: &Vector3<f64>) -> f64 {
+        let d = (self.min - p).sup(&(p - self.max)).sup(&Vector3::zeros());
+        d.norm()
+    }
 }
 
 /// What a state collides with.
@@ -164,8 +176,10 @@ fn bounding_radius(shape: &SharedShape) -> f64 {
 }
 
 impl CollisionWorld {
-    /// Builds the world: every body of `chain` padded by `padding`, the self-collision pairs
-    /// the matrix leaves enabled, and the obstacles (in the base frame).
+    /// Builds the world: every body of `chain`, the self-collision pairs the matrix leaves
+    /// enabled, and the obstacles (in the base frame). `padding` inflates the robot against the
+    /// scene; self-collision uses the shapes as modelled (as MoveIt's default of no self
+    /// padding does: the shapes are already fitted conservatively).
     pub fn new(
         chain: &Chain,
         matrix: &SelfCollisionMatrix,
@@ -180,13 +194,16 @@ impl CollisionWorld {
                     Shape::Cylinder { .. } => pose * y_to_z(),
                     _ => *pose,
                 };
-                let shape = robot_shape(shape, padding);
+                let padded = robot_shape(shape, padding);
+                let shape = robot_shape(shape, 0.0);
                 parts.push(RobotPart {
                     body: index,
                     frame: body.frame,
                     frame_from_shape: pose,
                     radius: bounding_radius(&shape),
                     shape,
+                    padded_radius: bounding_radius(&padded),
+                    padded,
                 });
             }
         }
@@ -220,18 +237,13 @@ impl CollisionWorld {
     /// Adds a static obstacle (in the base frame).
     pub fn add_obstacle(&mut self, obstacle: &Obstacle) {
         let (local, shape) = obstacle_shape(&obstacle.geometry);
-        let pose = obstacle.base_from_shape * local;
-        let sphere = shape.compute_local_bounding_sphere();
-        let center = pose.transform_point(&nalgebra::Point3::new(
-            sphere.center().x,
-            sphere.center().y,
-            sphere.center().z,
-        ));
+        let pose = to_pose(&(obstacle.base_from_shape * local));
+        let aabb = shape.compute_aabb(&pose);
         self.statics.push(StaticPart {
             name: obstacle.name.clone(),
-            pose: to_pose(&pose),
-            center: center.coords,
-            radius: sphere.radius(),
+            pose,
+            min: Vector3::new(aabb.mins.x, aabb.mins.y, aabb.mins.z),
+            max: Vector3::new(aabb.maxs.x, aabb.maxs.y, aabb.maxs.z),
             shape,
         });
     }
@@ -267,11 +279,11 @@ impl CollisionWorld {
             let pose = world_of(part);
             let mut parry_pose = None;
             for s in &self.statics {
-                if (pose.translation.vector - s.center).norm() > part.radius + s.radius {
+                if s.box_distance(&pose.translation.vector) > part.padded_radius {
                     continue;
                 }
                 let pp = *parry_pose.get_or_insert_with(|| to_pose(&pose));
-                if intersects(&pp, &part.shape, &s.pose, &s.shape) {
+                if intersects(&pp, &part.padded, &s.pose, &s.shape) {
                     return Some(Contact::Obstacle {
                         link: self.bodies[part.body].clone(),
                         obstacle: s.name.clone(),
@@ -293,7 +305,27 @@ impl CollisionWorld {
         posed(a).any(|(pa, sa)| posed(b).any(|(pb, sb)| intersects(&pa, sa, &pb, sb)))
     }
 
-    /// The smallest distance from the moving robot to any static obstacle, beyond the padding,
+    /// The first obstacle (other than `except`) that the sight line from `from` to `to`
+    /// crosses, modelled as a capsule of `radius`.
+    pub fn sight_blocked(
+        &self,
+        from: &Vector3<f64>,
+        to: &Vector3<f64>,
+        radius: f64,
+        except: &str,
+    ) -> Option<String> {
+        let a = parry3d_f64::math::Vector::new(from.x, from.y, from.z);
+        let b = parry3d_f64::math::Vector::new(to.x, to.y, to.z);
+        let sight = SharedShape::capsule(a, b, radius);
+        let identity = Pose::IDENTITY;
+        self.statics
+            .iter()
+            .filter(|s| s.name != except)
+            .find(|s| intersects(&identity, &sight, &s.pose, &s.shape))
+            .map(|s| s.name.clone())
+    }
+
+    /// The smallest distance from the moving robot (shapes as modelled) to any static obstacle
     /// at the state whose frames are given; `cap` stops the search early (pairs farther apart
     /// than `cap` by their bounding spheres are skipped, and `cap` is returned if all are).
     pub fn clearance_at(&self, frames: &[Iso], cap: f64) -> f64 {
@@ -302,7 +334,7 @@ impl CollisionWorld {
             let pose = frames[part.frame] * part.frame_from_shape;
             let mut parry_pose = None;
             for s in &self.statics {
-                let gap = (pose.translation.vector - s.center).norm() - part.radius - s.radius;
+                let gap = s.box_distance(&pose.translation.vector) - part.radius;
                 if gap >= best {
                     continue;
                 }
@@ -341,7 +373,7 @@ fn reach_bounds(chain: &Chain, parts: &[RobotPart]) -> Vec<f64> {
                         .iter()
                         .map(|j| j.origin.translation.vector.norm())
                         .sum();
-                    links + p.frame_from_shape.translation.vector.norm() + p.radius
+                    links + p.frame_from_shape.translation.vector.norm() + p.padded_radius
                 })
                 .fold(0.0, f64::max)
         })

@@ -336,10 +336,6 @@ impl Graph {
             wrist,
             limit,
         } = joints;
-        let clearance = self
-            .clearance
-            .as_ref()
-            .map(|term| frames.map_or(0.0, |frames| term.world.clearance_at(frames, term.min)));
         let bottom_depth = c
             .bottom_depth_max_m
             .map(|_| (self.target.bottom() - p).dot(z));
@@ -356,13 +352,22 @@ impl Graph {
             + h.lateral * lateral_v * lateral_v
             + h.standoff * (near_v * near_v + far_v * far_v)
             + h.bounds * bound;
-        if let (Some(d), Some(term)) = (clearance, &self.clearance) {
-            let v = pos(term.min - d);
-            hard += h.clearance * v * v;
-        }
         if let (Some(z), Some(max)) = (bottom_depth, c.bottom_depth_max_m) {
             let v = pos(z - max);
             hard += h.acuity * v * v;
+        }
+        // Collision queries are the dearest term and only add to J_hard: skip them for a state
+        // that already loses.
+        if incumbent.is_some_and(|best| hard > best.hard) {
+            return None;
+        }
+        let clearance = self
+            .clearance
+            .as_ref()
+            .map(|term| frames.map_or(0.0, |frames| term.world.clearance_at(frames, term.min)));
+        if let (Some(d), Some(term)) = (clearance, &self.clearance) {
+            let v = pos(term.min - d);
+            hard += h.clearance * v * v;
         }
         // Quality terms are non-negative: a partial sum at or above the incumbent's quality
         // (at equal hard cost) already loses, so the expensive terms come last.

@@ -1,12 +1,12 @@
 //! The terms of a state as a table: value, bound, weighted cost, margin — for reports and
 //! `cylrun solve`.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::compiled::{Graph, Terms};
 
 /// Priority of a term: hard (0) before quality (1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, schemars::JsonSchema)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Priority {
     /// Priority 0: part of J_hard.
@@ -16,10 +16,10 @@ pub enum Priority {
 }
 
 /// One row of the table.
-#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TermValue {
     /// Term name.
-    pub name: &'static str,
+    pub name: String,
     /// Hard or quality.
     pub priority: Priority,
     /// Its value (SI: rad, m, or dimensionless).
@@ -52,7 +52,7 @@ fn hard(
     };
     let v = (-margin).max(0.0);
     TermValue {
-        name,
+        name: name.to_owned(),
         priority: Priority::Hard,
         value,
         min,
@@ -64,7 +64,7 @@ fn hard(
 
 fn soft(name: &'static str, value: f64, cost: f64) -> TermValue {
     TermValue {
-        name,
+        name: name.to_owned(),
         priority: Priority::Quality,
         value,
         min: None,
@@ -141,7 +141,7 @@ impl Graph {
     }
 
     /// Names of the hard terms violated at `terms`.
-    pub fn violated(&self, terms: &Terms) -> Vec<&'static str> {
+    pub fn violated(&self, terms: &Terms) -> Vec<String> {
         self.table(terms)
             .into_iter()
             .filter(|r| r.priority == Priority::Hard && r.cost > 0.0)

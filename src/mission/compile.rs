@@ -160,7 +160,7 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
 
     settings(&mut check, spec);
     let mut wrist_joints = None;
-    let mut seed_center = None;
+    let mut seed_around = Vec::new();
     let mut survey = None;
     if let Some(robot) = &robot {
         survey = spec.survey.as_ref().and_then(|reference| {
@@ -175,16 +175,18 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
         });
         let chain = &robot.model.chain;
         wrist_joints = wrist(&mut check, &spec.solver.wrist_joints, chain);
-        seed_center = spec.solver.seed_center.as_ref().and_then(|reference| {
-            resolve_posture(
+        for (i, reference) in spec.solver.seed_around.iter().enumerate() {
+            if let Some(q) = resolve_posture(
                 reference,
                 &robot.postures(),
                 chain,
                 file,
-                "/solver/seed_center",
+                &format!("/solver/seed_around/{i}"),
                 check.errors,
-            )
-        });
+            ) {
+                seed_around.push(q);
+            }
+        }
         let dof = chain.dof();
         for (name, values) in [
             ("noise_std", &spec.execution.noise_std),
@@ -239,7 +241,7 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
         targets,
         solver: spec.solver.clone(),
         wrist_joints,
-        seed_center,
+        seed_around,
         planner: spec.planner.clone(),
         execution: spec.execution.clone(),
         dispatch,

@@ -36,8 +36,8 @@ pub struct Mission {
     pub solver: SolverSpec,
     /// Indices of the joints counted in E_wrist.
     pub wrist_joints: Vec<usize>,
-    /// Seed centre when not the current state.
-    pub seed_center: Option<Vec<f64>>,
+    /// Extra seed centres besides the current state.
+    pub seed_around: Vec<Vec<f64>>,
     /// Planner settings, validated.
     pub planner: PlannerSpec,
     /// Simulated execution settings, validated.
@@ -90,13 +90,18 @@ impl TargetTask {
     /// The target in the base frame when its pose is known without perception.
     pub fn known_target(&self) -> Option<Target> {
         match &self.source {
-            TargetSource::Known { opening, axis } => Some(Target {
-                opening: *opening,
-                axis: *axis,
-                length: self.cavity.length,
-                inner_radius: self.cavity.inner_radius,
-                outer_radius: self.cavity.outer_radius,
-            }),
+            TargetSource::Known { opening, axis } => Some(self.target_at(*opening, *axis)),
+        }
+    }
+
+    /// This target's cavity at an opening and axis in the base frame.
+    pub fn target_at(&self, opening: Vector3<f64>, axis: Unit<Vector3<f64>>) -> Target {
+        Target {
+            opening,
+            axis,
+            length: self.cavity.length,
+            inner_radius: self.cavity.inner_radius,
+            outer_radius: self.cavity.outer_radius,
         }
     }
 }

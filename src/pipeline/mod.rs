@@ -1,8 +1,10 @@
 //! The per-target pipeline of the main job: source → search → refine → plan → execute →
 //! verify, and the pieces `cylrun solve` uses on their own.
 
+mod run;
 mod solve;
 mod world;
 
+pub use run::{Event, RunError, RunOptions, new_run_id, platform_info, run_mission};
 pub use solve::{CandidateReport, RefinementReport, Solution, Solved, solve_target};
 pub use world::{mission_scene, mission_world, tube_obstacle};

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::collision::CollisionWorld;
 use crate::graph::{Cost, Graph, TermValue};
@@ -37,7 +37,7 @@ pub enum Solved {
         /// The lexicographically best state.
         best: Candidate,
         /// Violated hard terms.
-        violated: Vec<&'static str>,
+        violated: Vec<String>,
     },
 }
 
@@ -51,12 +51,13 @@ pub fn solve_target(
 ) -> Solution {
     let chain = &mission.robot.chain;
     let graph = Graph::for_task(mission, task, target, q_current, world);
-    let center = mission.seed_center.as_deref().unwrap_or(q_current);
+    let mut centers = vec![q_current.to_vec()];
+    centers.extend(mission.seed_around.iter().cloned());
     let started = Instant::now();
     let result = search(
         &graph,
         chain,
-        center,
+        &centers,
         &SearchSettings::from(&mission.solver),
     );
     let search_s = started.elapsed().as_secs_f64();
@@ -83,7 +84,7 @@ pub fn solve_target(
 }
 
 /// A candidate as reported: rank, joints, costs, terms, refinement.
-#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CandidateReport {
     /// 1-based rank after refinement.
     pub rank: usize,
@@ -105,7 +106,7 @@ pub struct CandidateReport {
 }
 
 /// What refinement did to a candidate.
-#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RefinementReport {
     /// Costs before.
     pub before: Cost,

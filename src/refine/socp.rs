@@ -18,7 +18,9 @@ use crate::robot::{Chain, Iso, fk_frames, jacobian};
 use crate::spec::RefineMode;
 
 /// What one SOCP solve ended with (every Clarabel status mapped).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, schemars::JsonSchema)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum StepStatus {
     /// Solved (to full or reduced accuracy).

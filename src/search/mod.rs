@@ -91,12 +91,12 @@ pub enum SearchOutcome {
         /// The best state found.
         best: Candidate,
         /// The hard terms it violates.
-        violated: Vec<&'static str>,
+        violated: Vec<String>,
     },
 }
 
 /// Counters of one search.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct SearchStats {
     /// Seeds run.
     pub seeds: usize,
@@ -119,14 +119,16 @@ pub struct SearchResult {
     pub stats: SearchStats,
 }
 
-/// The seeds: the centre, then uniform draws within `seed_radius` of it, clamped to the limits.
-pub fn seeds(chain: &Chain, center: &[f64], settings: &SearchSettings) -> Vec<Vec<f64>> {
+/// The seeds, split evenly between the centres (the first is q0): each centre itself, then
+/// uniform draws within `seed_radius` of it, clamped to the limits.
+pub fn seeds(chain: &Chain, centers: &[Vec<f64>], settings: &SearchSettings) -> Vec<Vec<f64>> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(settings.rng_seed);
     let r = settings.seed_radius;
+    let count = centers.len().max(1);
     (0..settings.seeds)
         .map(|k| {
-            let mut q = center.to_vec();
-            if k > 0 && r > 0.0 {
+            let mut q = centers.get(k % count).cloned().unwrap_or_default();
+            if k >= count && r > 0.0 {
                 for v in &mut q {
                     *v += rng.random_range(-r..=r);
                 }
@@ -137,15 +139,15 @@ pub fn seeds(chain: &Chain, center: &[f64], settings: &SearchSettings) -> Vec<Ve
         .collect()
 }
 
-/// Runs the multistart search.
+/// Runs the multistart search from seeds around `centers` (the first is the current state).
 pub fn search(
     graph: &Graph,
     chain: &Chain,
-    center: &[f64],
+    centers: &[Vec<f64>],
     settings: &SearchSettings,
 ) -> SearchResult {
     let started = Instant::now();
-    let starts = seeds(chain, center, settings);
+    let starts = seeds(chain, centers, settings);
     let runs: Vec<SeedRun> = starts
         .par_iter()
         .map(|q| coordinate_search(graph, chain, q, settings))
@@ -183,11 +185,12 @@ pub fn search(
         },
         // Zero seeds (a spec validation prevents it): report the centre itself.
         None => {
-            let (cost, terms) = graph.evaluate_state(chain, center);
+            let center = graph.q_ref().to_vec();
+            let (cost, terms) = graph.evaluate_state(chain, &center);
             SearchOutcome::NoFeasibleView {
                 violated: graph.violated(&terms),
                 best: Candidate {
-                    q: center.to_vec(),
+                    q: center,
                     cost,
                     terms,
                     seed: 0,

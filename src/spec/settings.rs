@@ -17,10 +17,11 @@ pub struct SolverSpec {
     pub seeds: u32,
     /// Seeds are drawn uniformly within this distance of q0, per joint.
     pub seed_radius: Angle,
-    /// Centre of the seeds: unset means the current state (the paper); a posture name or a
-    /// joint vector centres them elsewhere while motion economy still counts from the current state.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub seed_center: Option<PostureRef>,
+    /// Extra seed centres (posture names or joint vectors): the seeds are split evenly between
+    /// the current state (the paper's only centre) and these, each centre's first seed being the
+    /// centre itself. Motion economy still counts from the current state.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub seed_around: Vec<PostureRef>,
     /// Largest number of coordinate updates (one joint tried at `q ± Δ e_i`) per seed.
     pub max_updates: u32,
     /// Initial step Δ.
@@ -48,7 +49,7 @@ impl Default for SolverSpec {
         Self {
             seeds: 48,
             seed_radius: Angle(0.35),
-            seed_center: None,
+            seed_around: Vec::new(),
             max_updates: 300,
             step_initial: Angle(0.14),
             step_min: Angle(5e-4),

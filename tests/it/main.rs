@@ -2,5 +2,6 @@
 
 mod common;
 mod fk;
+mod mission;
 mod solver;
 mod specs;

@@ -31,7 +31,7 @@ fn a_reachable_target_yields_candidates_inside_the_observation_region() {
         let result = search(
             &graph,
             &m.robot.chain,
-            &q0,
+            std::slice::from_ref(&q0),
             &SearchSettings::from(&m.solver),
         );
         let SearchOutcome::Feasible(candidates) = result.outcome else {
@@ -69,13 +69,16 @@ fn an_unreachable_target_is_a_no_feasible_view_outcome_with_violated_terms() {
     let result = search(
         &graph,
         &m.robot.chain,
-        &q0,
+        std::slice::from_ref(&q0),
         &SearchSettings::from(&m.solver),
     );
     match result.outcome {
         SearchOutcome::NoFeasibleView { best, violated } => {
             assert!(best.cost.hard > 0.0);
-            assert!(violated.contains(&"axial_distance"), "{violated:?}");
+            assert!(
+                violated.iter().any(|v| v == "axial_distance"),
+                "{violated:?}"
+            );
         }
         SearchOutcome::Feasible(_) => panic!("a target 1.5 m away is out of reach"),
     }
@@ -92,7 +95,9 @@ fn search_results_are_identical_on_one_and_two_threads() {
             .num_threads(threads)
             .build()
             .expect("pool");
-        pool.install(|| search(&graph, &m.robot.chain, &q0, &settings).outcome)
+        pool.install(|| {
+            search(&graph, &m.robot.chain, std::slice::from_ref(&q0), &settings).outcome
+        })
     };
     let one = run(1);
     assert_eq!(one, run(2));
@@ -113,7 +118,7 @@ fn refinement_never_worsens_the_lexicographic_cost() {
             let SearchOutcome::Feasible(candidates) = search(
                 &graph,
                 &m.robot.chain,
-                &q0,
+                std::slice::from_ref(&q0),
                 &SearchSettings::from(&m.solver),
             )
             .outcome
@@ -150,7 +155,7 @@ fn robust_refinement_strictly_increases_the_smallest_slack() {
     let SearchOutcome::Feasible(candidates) = search(
         &graph,
         &m.robot.chain,
-        &q0,
+        std::slice::from_ref(&q0),
         &SearchSettings::from(&m.solver),
     )
     .outcome
@@ -184,7 +189,7 @@ fn optional_clearance_and_acuity_terms_hold_at_the_candidates() {
     let SearchOutcome::Feasible(candidates) = search(
         &graph,
         &m.robot.chain,
-        &q0,
+        std::slice::from_ref(&q0),
         &SearchSettings::from(&m.solver),
     )
     .outcome

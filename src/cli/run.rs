@@ -1,0 +1,100 @@
+//! `cylrun SPEC`: the main job, with a progress display and the summary table.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::validate::print_errors;
+use super::{Exit, MessageFormat};
+use crate::dispatch::AgentCore;
+use crate::mission::load_mission;
+use crate::pipeline::{Event, RunOptions, new_run_id, platform_info, run_mission};
+use crate::report::{Outcome, Report, summary_table};
+use crate::sim::{SimulatedArm, TrackingModel};
+
+/// The exit code of a finished run.
+pub fn exit_for(report: &Report) -> Exit {
+    let outcomes: Vec<Outcome> = report.targets.iter().map(|t| t.outcome).collect();
+    if outcomes.contains(&Outcome::DispatchFailed) {
+        Exit::Dispatch
+    } else if outcomes.iter().all(|o| *o == Outcome::Success) {
+        Exit::Success
+    } else {
+        Exit::TargetFailed
+    }
+}
+
+/// A progress display: a bar on a terminal, plain lines otherwise.
+fn progress(targets: usize) -> impl FnMut(Event) {
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = ProgressBar::new(targets as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let mut current = String::new();
+    move |event| match (&bar, event) {
+        (Some(bar), Event::Survey) => bar.set_message("moving to the survey posture"),
+        (Some(bar), Event::TargetStarted(_, _, id)) => {
+            current = id;
+            bar.set_message(current.clone());
+        }
+        (Some(bar), Event::Stage(stage)) => bar.set_message(format!("{current}: {stage}")),
+        (Some(bar), Event::TargetDone(id, outcome)) => {
+            bar.inc(1);
+            bar.println(format!("{id}: {}", outcome.name()));
+            if bar.position() == bar.length().unwrap_or(0) {
+                bar.finish_and_clear();
+            }
+        }
+        (None, Event::Survey) => eprintln!("moving to the survey posture"),
+        (None, Event::TargetStarted(i, n, id)) => eprintln!("[{}/{n}] {id}", i + 1),
+        (None, Event::TargetDone(id, outcome)) => eprintln!("[done] {id}: {}", outcome.name()),
+        (None, Event::Stage(_)) => {}
+    }
+}
+
+/// Runs the mission at `spec`, writing the report to `out` (default `reports/<mission>/`).
+pub fn run(spec: &Path, out: Option<&Path>) -> Exit {
+    let mission = match load_mission(spec) {
+        Ok(m) => m,
+        Err(errors) => {
+            print_errors(&errors, MessageFormat::Human);
+            return Exit::InvalidInput;
+        }
+    };
+    let out_dir: PathBuf = out.map_or_else(
+        || Path::new("reports").join(&mission.name),
+        Path::to_path_buf,
+    );
+    let arm = SimulatedArm::new(
+        platform_info(&mission),
+        mission.start.clone(),
+        TrackingModel::from_spec(&mission.execution, mission.robot.chain.dof()),
+    );
+    let mut agent = AgentCore::new(Box::new(arm));
+    let mut display = progress(mission.targets.len());
+    let options = RunOptions {
+        out_dir: &out_dir,
+        progress: &mut display,
+        run_id: new_run_id(),
+    };
+    match run_mission(&mission, &mut agent, options) {
+        Ok(report) => {
+            print!("{}", summary_table(&report));
+            println!(
+                "report: {} and {}",
+                out_dir.join("report.json").display(),
+                out_dir.join("report.html").display()
+            );
+            exit_for(&report)
+        }
+        Err(e) => {
+            eprintln!("cylrun: {e}");
+            Exit::Internal
+        }
+    }
+}

@@ -1,0 +1,231 @@
+//! The checks an agent makes on every plan before anything moves.
+
+use serde::{Deserialize, Serialize};
+
+use super::messages::{PROTOCOL_VERSION, Plan};
+
+/// What an agent knows about the platform it serves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlatformInfo {
+    /// Platform name.
+    pub name: String,
+    /// Joint names in order.
+    pub joint_names: Vec<String>,
+    /// Lower joint limits, rad.
+    pub lower_rad: Vec<f64>,
+    /// Upper joint limits, rad.
+    pub upper_rad: Vec<f64>,
+    /// Velocity limits, rad/s.
+    pub velocity_rad_s: Vec<f64>,
+    /// Plans older than this are refused, s.
+    pub max_plan_age_s: f64,
+}
+
+/// Tolerance on limits (numerical noise of time parameterization).
+const TOLERANCE: f64 = 1e-6;
+
+/// Why a plan is refused.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Refusal {
+    /// Another protocol version.
+    #[error("protocol version {got}, this agent speaks {PROTOCOL_VERSION}")]
+    Protocol {
+        /// Version received.
+        got: u32,
+    },
+    /// A plan for another platform.
+    #[error("plan is for platform `{got}`, this agent serves `{serves}`")]
+    Platform {
+        /// Platform named in the plan.
+        got: String,
+        /// Platform served.
+        serves: String,
+    },
+    /// Joint names differ.
+    #[error("joint names {got:?} do not match {expected:?}")]
+    Joints {
+        /// Names received.
+        got: Vec<String>,
+        /// Names expected.
+        expected: Vec<String>,
+    },
+    /// Empty plan id or trajectory.
+    #[error("{what} is empty")]
+    Empty {
+        /// What.
+        what: &'static str,
+    },
+    /// A joint vector of the wrong length.
+    #[error("waypoint {index} has {got} values, expected {expected}")]
+    Length {
+        /// Waypoint index.
+        index: usize,
+        /// Values.
+        got: usize,
+        /// Joints.
+        expected: usize,
+    },
+    /// A non-finite number.
+    #[error("waypoint {index} has a non-finite value")]
+    NonFinite {
+        /// Waypoint index.
+        index: usize,
+    },
+    /// Beyond a joint limit.
+    #[error("waypoint {index}: {joint} = {value} rad is outside [{lower}, {upper}]")]
+    JointLimit {
+        /// Waypoint index.
+        index: usize,
+        /// Joint.
+        joint: String,
+        /// Value.
+        value: String,
+        /// Lower limit.
+        lower: String,
+        /// Upper limit.
+        upper: String,
+    },
+    /// Beyond a velocity limit.
+    #[error("segment {index}: {joint} moves at {speed} rad/s, its limit is {limit} rad/s")]
+    Velocity {
+        /// Segment index.
+        index: usize,
+        /// Joint.
+        joint: String,
+        /// Speed.
+        speed: String,
+        /// Limit.
+        limit: String,
+    },
+    /// Times not strictly increasing, or not starting at 0.
+    #[error("waypoint times must start at 0 and increase strictly (waypoint {index})")]
+    Times {
+        /// Waypoint index.
+        index: usize,
+    },
+    /// The last waypoint is not the expected final state.
+    #[error("the last waypoint differs from expected_final_rad")]
+    FinalState,
+    /// The plan is too old.
+    #[error("plan is {age} s old, the limit is {limit} s")]
+    Stale {
+        /// Age.
+        age: String,
+        /// Limit.
+        limit: String,
+    },
+    /// The plan does not start where the arm is.
+    #[error("plan starts {distance} rad from the arm's state")]
+    StartMismatch {
+        /// Largest joint difference.
+        distance: String,
+    },
+}
+
+/// Checks a plan against the platform, the arm's current state and the clock.
+///
+/// # Errors
+/// The first [`Refusal`] found.
+pub fn check_plan(
+    plan: &Plan,
+    info: &PlatformInfo,
+    current: &[f64],
+    now_unix_s: f64,
+) -> Result<(), Refusal> {
+    if plan.protocol != PROTOCOL_VERSION {
+        return Err(Refusal::Protocol { got: plan.protocol });
+    }
+    if plan.platform != info.name {
+        return Err(Refusal::Platform {
+            got: plan.platform.clone(),
+            serves: info.name.clone(),
+        });
+    }
+    if plan.joint_names != info.joint_names {
+        return Err(Refusal::Joints {
+            got: plan.joint_names.clone(),
+            expected: info.joint_names.clone(),
+        });
+    }
+    if plan.plan_id.trim().is_empty() {
+        return Err(Refusal::Empty { what: "plan_id" });
+    }
+    if plan.waypoints.is_empty() {
+        return Err(Refusal::Empty {
+            what: "the trajectory",
+        });
+    }
+    let n = info.joint_names.len();
+    let age = now_unix_s - plan.created_unix_s;
+    if !age.is_finite() || age > info.max_plan_age_s {
+        return Err(Refusal::Stale {
+            age: format!("{age:.1}"),
+            limit: format!("{:.1}", info.max_plan_age_s),
+        });
+    }
+    for (index, w) in plan.waypoints.iter().enumerate() {
+        if w.joints_rad.len() != n {
+            return Err(Refusal::Length {
+                index,
+                got: w.joints_rad.len(),
+                expected: n,
+            });
+        }
+        if !w.t_s.is_finite() || w.joints_rad.iter().any(|v| !v.is_finite()) {
+            return Err(Refusal::NonFinite { index });
+        }
+        for (j, &v) in w.joints_rad.iter().enumerate() {
+            if v < info.lower_rad[j] - TOLERANCE || v > info.upper_rad[j] + TOLERANCE {
+                return Err(Refusal::JointLimit {
+                    index,
+                    joint: info.joint_names[j].clone(),
+                    value: format!("{v:.4}"),
+                    lower: format!("{}", info.lower_rad[j]),
+                    upper: format!("{}", info.upper_rad[j]),
+                });
+            }
+        }
+    }
+    if plan.waypoints[0].t_s != 0.0 {
+        return Err(Refusal::Times { index: 0 });
+    }
+    for (index, pair) in plan.waypoints.windows(2).enumerate() {
+        let dt = pair[1].t_s - pair[0].t_s;
+        if dt <= 0.0 {
+            return Err(Refusal::Times { index: index + 1 });
+        }
+        for j in 0..n {
+            let speed = (pair[1].joints_rad[j] - pair[0].joints_rad[j]).abs() / dt;
+            if speed > info.velocity_rad_s[j] * (1.0 + TOLERANCE) {
+                return Err(Refusal::Velocity {
+                    index,
+                    joint: info.joint_names[j].clone(),
+                    speed: format!("{speed:.3}"),
+                    limit: format!("{:.3}", info.velocity_rad_s[j]),
+                });
+            }
+        }
+    }
+    let last = &plan.waypoints[plan.waypoints.len() - 1].joints_rad;
+    if plan.expected_final_rad.len() != n
+        || last
+            .iter()
+            .zip(&plan.expected_final_rad)
+            .any(|(a, b)| (a - b).abs() > TOLERANCE)
+    {
+        return Err(Refusal::FinalState);
+    }
+    // A plan must start where the arm is (within a tracking tolerance of 2 degrees).
+    let gap = plan.waypoints[0]
+        .joints_rad
+        .iter()
+        .zip(current)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    if gap > 0.035 {
+        return Err(Refusal::StartMismatch {
+            distance: format!("{gap:.4}"),
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,116 @@
+//! The wire messages between the runner and a platform agent (protocol version 1), JSON on the
+//! wire, with JSON Schemas in `schemas/` generated from these types.
+
+use serde::{Deserialize, Serialize};
+
+use crate::plan::TimedWaypoint;
+
+/// The protocol version every message carries; agents refuse other versions.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// A plan for one platform: a timed joint trajectory ending at an inspection state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Plan {
+    /// Protocol version (1).
+    pub protocol: u32,
+    /// Unique per plan and run; a retry reuses it so the agent executes it once.
+    pub plan_id: String,
+    /// The mission it belongs to.
+    pub mission: String,
+    /// The target it inspects (or `survey`).
+    pub target_id: String,
+    /// The platform it is for; an agent refuses plans for another platform.
+    pub platform: String,
+    /// Joint names, in the order of every joint vector of the plan.
+    pub joint_names: Vec<String>,
+    /// When the plan was made, seconds since the Unix epoch (agents refuse stale plans).
+    pub created_unix_s: f64,
+    /// The timed trajectory; the first sample is the state the plan starts from.
+    pub waypoints: Vec<TimedWaypoint>,
+    /// The state the platform should end in (the last waypoint).
+    pub expected_final_rad: Vec<f64>,
+}
+
+impl Plan {
+    /// The trajectory's duration, s.
+    pub fn duration_s(&self) -> f64 {
+        self.waypoints.last().map_or(0.0, |w| w.t_s)
+    }
+}
+
+/// How an execution ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ExecutionStatus {
+    /// The trajectory was executed to its end.
+    Succeeded,
+    /// The plan failed validation; nothing moved.
+    Refused,
+    /// Another plan is executing; nothing moved.
+    Busy,
+    /// Cancelled: motion stopped at a waypoint (see `stopped_at_waypoint`).
+    Cancelled,
+    /// The driver failed during execution.
+    Failed,
+}
+
+/// Tracking error statistics over the executed samples (measured − commanded).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct TrackingStats {
+    /// Samples compared.
+    pub samples: usize,
+    /// Largest absolute joint error, rad.
+    pub max_error_rad: f64,
+    /// Root-mean-square joint error, rad.
+    pub rms_error_rad: f64,
+}
+
+/// The agent's answer to a plan.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ExecutionResult {
+    /// Protocol version (1).
+    pub protocol: u32,
+    /// The plan answered (empty when the request could not be parsed).
+    pub plan_id: String,
+    /// How it ended.
+    pub status: ExecutionStatus,
+    /// Why, for anything but success.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+    /// The measured joint state at the end (where the arm is now).
+    pub measured_final_rad: Vec<f64>,
+    /// Index of the last waypoint reached (for cancelled executions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped_at_waypoint: Option<usize>,
+    /// When execution started, s since the Unix epoch.
+    pub started_unix_s: f64,
+    /// When it finished.
+    pub finished_unix_s: f64,
+    /// Tracking error statistics.
+    pub tracking: TrackingStats,
+    /// True when this is the stored result of an already executed plan id.
+    #[serde(default)]
+    pub replayed: bool,
+}
+
+/// A joint state sample published while moving.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct JointState {
+    /// The plan being executed.
+    pub plan_id: String,
+    /// Seconds since the Unix epoch.
+    pub stamp_unix_s: f64,
+    /// Joint names.
+    pub names: Vec<String>,
+    /// Measured joint positions, rad.
+    pub position_rad: Vec<f64>,
+}
+
+/// Seconds since the Unix epoch.
+pub fn now_unix_s() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}

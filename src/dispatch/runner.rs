@@ -1,0 +1,26 @@
+//! The runner side: how the main job hands a plan to a platform.
+
+use super::agent::AgentCore;
+use super::messages::{ExecutionResult, Plan};
+
+/// A dispatch failure: the plan did not reach the platform, or no answer came back.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DispatchFailure {
+    /// What happened.
+    pub message: String,
+}
+
+/// Sends plans to a platform and returns its answers.
+pub trait Executor {
+    /// Executes a plan on the platform.
+    ///
+    /// # Errors
+    /// A [`DispatchFailure`] when the plan did not reach the platform or no answer came back.
+    fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure>;
+}
+
+impl Executor for AgentCore {
+    fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
+        Ok(self.handle(plan, &mut |_| {}))
+    }
+}

@@ -1,0 +1,320 @@
+//! `report.json`: the evidence of a mission (DESIGN.md's report contract, and more). Everything
+//! needed to recompute the verification is here: the URDF path, `tip_from_camera`, the target
+//! in the base frame, the thresholds, the measured joints.
+
+use serde::{Deserialize, Serialize};
+
+use crate::dispatch::{ExecutionStatus, TrackingStats};
+use crate::observe::Constraints;
+use crate::pipeline::CandidateReport;
+use crate::plan::{PlanFailure, TimedWaypoint};
+use crate::platform::Geometry;
+use crate::robot::{Intrinsics, Iso};
+use crate::search::SearchStats;
+use crate::verify::Verification;
+
+/// Version of this report format.
+pub const REPORT_SCHEMA_VERSION: u32 = 1;
+
+/// A mission report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Report {
+    /// Report format version (1).
+    pub schema_version: u32,
+    /// cylrun version that wrote it.
+    pub cylrun_version: String,
+    /// Mission name.
+    pub mission: String,
+    /// Mission description.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The spec file and its SHA-256.
+    pub spec: SpecRef,
+    /// Platform name.
+    pub platform: String,
+    /// Identifies this run (plan ids start with it); differs between runs.
+    pub run_id: String,
+    /// When the run started, s since the Unix epoch.
+    pub started_unix_s: f64,
+    /// False while the mission is still running (the report is rewritten after each target).
+    pub complete: bool,
+    /// The robot as used.
+    pub robot: RobotReport,
+    /// Pose of the robot base in the world frame.
+    pub world_from_base: PoseReport,
+    /// q0, rad.
+    pub start_joints_rad: Vec<f64>,
+    /// The motion to the survey posture, when the mission has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub survey: Option<MotionReport>,
+    /// Every obstacle the planner checked, in the robot base frame.
+    pub scene: Vec<SceneObject>,
+    /// One entry per target, in mission order.
+    pub targets: Vec<TargetReport>,
+    /// Counts and total time.
+    pub summary: Summary,
+}
+
+/// The spec a report came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct SpecRef {
+    /// Path as given.
+    pub path: String,
+    /// SHA-256 of its bytes, hex.
+    pub sha256: String,
+}
+
+/// A rigid transform: translation and unit quaternion `[x, y, z, w]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct PoseReport {
+    /// Translation, m.
+    pub xyz: [f64; 3],
+    /// Rotation, `[x, y, z, w]` with w ≥ 0.
+    pub quat_xyzw: [f64; 4],
+}
+
+impl From<&Iso> for PoseReport {
+    fn from(iso: &Iso) -> Self {
+        let q = nalgebra::UnitQuaternion::from_rotation_matrix(&iso.rotation);
+        let sign = if q.w < 0.0 { -1.0 } else { 1.0 };
+        let t = iso.translation.vector;
+        Self {
+            xyz: [t.x, t.y, t.z],
+            quat_xyzw: [sign * q.i, sign * q.j, sign * q.k, sign * q.w],
+        }
+    }
+}
+
+impl PoseReport {
+    /// Back to a transform.
+    pub fn to_iso(&self) -> Iso {
+        let [x, y, z, w] = self.quat_xyzw;
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        Iso::from_parts(
+            nalgebra::Translation3::new(self.xyz[0], self.xyz[1], self.xyz[2]),
+            q.to_rotation_matrix(),
+        )
+    }
+}
+
+/// The robot as used.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct RobotReport {
+    /// URDF path.
+    pub urdf: String,
+    /// Chain base link.
+    pub base_link: String,
+    /// Chain tip link.
+    pub tip_link: String,
+    /// Camera optical frame in the tip link frame.
+    pub tip_from_camera: PoseReport,
+    /// Joint names in the order of every joint vector of the report.
+    pub joint_names: Vec<String>,
+    /// Camera intrinsics.
+    pub camera: Intrinsics,
+}
+
+/// An obstacle in the robot base frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct SceneObject {
+    /// Name.
+    pub name: String,
+    /// Shape and size.
+    #[serde(flatten)]
+    pub geometry: Geometry,
+    /// Pose in the base frame.
+    pub base_from_shape: PoseReport,
+}
+
+/// How a target ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Verified: the measured state is in C_obs and V ≥ V_min.
+    Success,
+    /// The search found no state satisfying the hard constraints.
+    NoFeasibleView,
+    /// No candidate could be planned to.
+    PlanningFailed,
+    /// The plan did not reach the platform or no answer came back.
+    DispatchFailed,
+    /// The platform refused or failed the plan.
+    ExecutionFailed,
+    /// Executed, but the measured state fails the inspection criteria.
+    VerificationFailed,
+}
+
+impl Outcome {
+    /// The snake_case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Success => "success",
+            Self::NoFeasibleView => "no_feasible_view",
+            Self::PlanningFailed => "planning_failed",
+            Self::DispatchFailed => "dispatch_failed",
+            Self::ExecutionFailed => "execution_failed",
+            Self::VerificationFailed => "verification_failed",
+        }
+    }
+}
+
+/// A cavity's dimensions.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct CavityReport {
+    /// r_in, m.
+    pub inner_radius_m: f64,
+    /// Outer radius, m.
+    pub outer_radius_m: f64,
+    /// L, m.
+    pub length_m: f64,
+}
+
+/// The target in the base frame after the camera-side consistency check.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct TargetBase {
+    /// p_o, m.
+    pub opening_m: [f64; 3],
+    /// a: unit axis from the opening into the cavity.
+    pub axis: [f64; 3],
+}
+
+/// What happened when a candidate was planned to.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct PlanningRecord {
+    /// `planned`, `not_tried`, or the failure.
+    pub status: String,
+    /// The failure, when planning failed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<PlanFailure>,
+    /// Human-readable reason.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Whether a straight joint-space segment sufficed.
+    #[serde(default)]
+    pub straight: bool,
+    /// RRT-Connect iterations.
+    #[serde(default)]
+    pub iterations: u32,
+    /// RRT-Connect tree nodes.
+    #[serde(default)]
+    pub nodes: usize,
+    /// Collision checks.
+    #[serde(default)]
+    pub checks: u64,
+    /// Waypoints after smoothing.
+    #[serde(default)]
+    pub waypoints: usize,
+    /// Planning time, s.
+    #[serde(default)]
+    pub planning_s: f64,
+}
+
+/// A candidate with its planning record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct CandidateEntry {
+    /// The candidate.
+    #[serde(flatten)]
+    pub candidate: CandidateReport,
+    /// Its planning.
+    pub planning: PlanningRecord,
+}
+
+/// The motion that was sent to the platform and what came back.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct MotionReport {
+    /// Candidate rank executed (0 for a posture move).
+    pub rank: usize,
+    /// Plan id.
+    pub plan_id: String,
+    /// The commanded final state, rad.
+    pub goal_joints_rad: Vec<f64>,
+    /// The measured final state, rad.
+    pub achieved_joints_rad: Vec<f64>,
+    /// The timed joint path that was sent.
+    pub trajectory: Vec<TimedWaypoint>,
+    /// Its duration, s.
+    pub duration_s: f64,
+    /// The platform's answer.
+    pub status: ExecutionStatus,
+    /// The platform's message, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+    /// Tracking statistics.
+    pub tracking: TrackingStats,
+    /// True when the agent answered with a stored result (a retry).
+    #[serde(default)]
+    pub replayed: bool,
+}
+
+/// Time spent per stage, s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct StageTimings {
+    /// Target source (pose transform or perception).
+    pub source: f64,
+    /// Search.
+    pub search: f64,
+    /// Refinement.
+    pub refine: f64,
+    /// Planning (all candidates tried).
+    pub plan: f64,
+    /// Dispatch and execution.
+    pub execute: f64,
+    /// Verification.
+    pub verify: f64,
+    /// The whole target.
+    pub total: f64,
+}
+
+/// One target's record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct TargetReport {
+    /// Target id.
+    pub id: String,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Why it did not succeed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Dimensions.
+    pub cavity: CavityReport,
+    /// The target in the base frame.
+    pub target_base: TargetBase,
+    /// The observation constraints applied.
+    pub thresholds: Constraints,
+    /// The state the target started from, rad.
+    pub start_joints_rad: Vec<f64>,
+    /// Search counters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub search: Option<SearchStats>,
+    /// Hard terms violated by the best state (no feasible view).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub violated: Vec<String>,
+    /// The best infeasible state (no feasible view).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub best_infeasible: Option<CandidateReport>,
+    /// Ranked candidates and what planning made of each.
+    pub candidates: Vec<CandidateEntry>,
+    /// What was executed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub executed: Option<MotionReport>,
+    /// Verification from the measured state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verification: Option<Verification>,
+    /// Time per stage.
+    pub timings_s: StageTimings,
+}
+
+/// Counts per outcome and the total time.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Summary {
+    /// Targets in the mission.
+    pub targets: usize,
+    /// Targets reported so far.
+    pub finished: usize,
+    /// Verified successes.
+    pub succeeded: usize,
+    /// Outcome name → count.
+    pub outcomes: std::collections::BTreeMap<String, usize>,
+    /// Wall time of the run so far, s.
+    pub wall_s: f64,
+}

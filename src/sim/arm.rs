@@ -1,0 +1,176 @@
+//! The simulated arm: replays a trajectory and reports a measured state with tracking error.
+
+use std::time::Duration;
+
+use rand::SeedableRng;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::dispatch::{
+    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlatformInfo,
+    TrackingStats, now_unix_s,
+};
+
+/// What executes a checked plan: the simulated arm here; a real driver plugs in the same way.
+pub trait Driver: Send {
+    /// The platform served.
+    fn info(&self) -> &PlatformInfo;
+    /// The measured joint state now.
+    fn state(&self) -> Vec<f64>;
+    /// Executes a plan that passed [`crate::dispatch::check_plan`], publishing states as it
+    /// moves; stops at the next waypoint when `cancelled()` turns true.
+    fn execute(
+        &mut self,
+        plan: &Plan,
+        publish: &mut dyn FnMut(JointState),
+        cancelled: &dyn Fn() -> bool,
+    ) -> ExecutionResult;
+}
+
+/// Tracking error model: measured = commanded + bias + N(0, σ²), per joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackingModel {
+    /// σ per joint, rad.
+    pub noise_std: Vec<f64>,
+    /// Bias per joint, rad.
+    pub bias: Vec<f64>,
+    /// Seed of the noise.
+    pub rng_seed: u64,
+    /// Playback speed: 1 real time, 0 instant.
+    pub realtime_factor: f64,
+}
+
+impl TrackingModel {
+    /// From the spec's execution section (one value broadcasts to every joint).
+    pub fn from_spec(spec: &crate::spec::ExecutionSpec, joints: usize) -> Self {
+        let per_joint = |v: &[crate::spec::Angle]| -> Vec<f64> {
+            match v {
+                [one] => vec![one.si(); joints],
+                many => many.iter().map(|a| a.si()).collect(),
+            }
+        };
+        Self {
+            noise_std: per_joint(&spec.noise_std),
+            bias: per_joint(&spec.bias),
+            rng_seed: spec.rng_seed,
+            realtime_factor: spec.realtime_factor,
+        }
+    }
+}
+
+/// A simulated arm.
+pub struct SimulatedArm {
+    info: PlatformInfo,
+    state: Vec<f64>,
+    model: TrackingModel,
+    rng: Xoshiro256PlusPlus,
+}
+
+impl SimulatedArm {
+    /// An arm at `start`.
+    pub fn new(info: PlatformInfo, start: Vec<f64>, model: TrackingModel) -> Self {
+        Self {
+            info,
+            state: start,
+            rng: Xoshiro256PlusPlus::seed_from_u64(model.rng_seed),
+            model,
+        }
+    }
+
+    fn measure(&mut self, commanded: &[f64], with_bias: bool) -> Vec<f64> {
+        commanded
+            .iter()
+            .enumerate()
+            .map(|(j, c)| {
+                let bias = if with_bias { self.model.bias[j] } else { 0.0 };
+                let z: f64 = StandardNormal.sample(&mut self.rng);
+                c + bias + self.model.noise_std[j] * z
+            })
+            .collect()
+    }
+}
+
+impl Driver for SimulatedArm {
+    fn info(&self) -> &PlatformInfo {
+        &self.info
+    }
+
+    fn state(&self) -> Vec<f64> {
+        self.state.clone()
+    }
+
+    fn execute(
+        &mut self,
+        plan: &Plan,
+        publish: &mut dyn FnMut(JointState),
+        cancelled: &dyn Fn() -> bool,
+    ) -> ExecutionResult {
+        let started = now_unix_s();
+        let (mut worst, mut squares, mut samples) = (0.0f64, 0.0, 0usize);
+        let mut previous_t = 0.0;
+        let last = plan.waypoints.len() - 1;
+        for (k, w) in plan.waypoints.iter().enumerate() {
+            if self.model.realtime_factor > 0.0 {
+                let wait = (w.t_s - previous_t) * self.model.realtime_factor;
+                std::thread::sleep(Duration::from_secs_f64(wait.max(0.0)));
+            }
+            previous_t = w.t_s;
+            let measured = if k == last {
+                self.measure(&w.joints_rad, true)
+            } else {
+                self.measure(&w.joints_rad, false)
+            };
+            for (m, c) in measured.iter().zip(&w.joints_rad) {
+                let e = (m - c).abs();
+                worst = worst.max(e);
+                squares += e * e;
+            }
+            samples += measured.len();
+            self.state = measured.clone();
+            publish(JointState {
+                plan_id: plan.plan_id.clone(),
+                stamp_unix_s: now_unix_s(),
+                names: self.info.joint_names.clone(),
+                position_rad: measured,
+            });
+            if k < last && cancelled() {
+                return ExecutionResult {
+                    protocol: PROTOCOL_VERSION,
+                    plan_id: plan.plan_id.clone(),
+                    status: ExecutionStatus::Cancelled,
+                    message: Some(format!("cancelled; stopped at waypoint {k} of {last}")),
+                    measured_final_rad: self.state.clone(),
+                    stopped_at_waypoint: Some(k),
+                    started_unix_s: started,
+                    finished_unix_s: now_unix_s(),
+                    tracking: stats(worst, squares, samples),
+                    replayed: false,
+                };
+            }
+        }
+        ExecutionResult {
+            protocol: PROTOCOL_VERSION,
+            plan_id: plan.plan_id.clone(),
+            status: ExecutionStatus::Succeeded,
+            message: None,
+            measured_final_rad: self.state.clone(),
+            stopped_at_waypoint: Some(last),
+            started_unix_s: started,
+            finished_unix_s: now_unix_s(),
+            tracking: stats(worst, squares, samples),
+            replayed: false,
+        }
+    }
+}
+
+fn stats(worst: f64, squares: f64, samples: usize) -> TrackingStats {
+    TrackingStats {
+        samples,
+        max_error_rad: worst,
+        rms_error_rad: if samples > 0 {
+            (squares / samples as f64).sqrt()
+        } else {
+            0.0
+        },
+    }
+}

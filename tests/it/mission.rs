@@ -1,0 +1,446 @@
+//! The main job end to end: plan, execute on the simulated platform, verify, report.
+
+use std::path::{Path, PathBuf};
+
+use cylrun::collision::CollisionWorld;
+use cylrun::dispatch::{
+    AgentCore, DispatchFailure, ExecutionResult, ExecutionStatus, Executor, Plan,
+};
+use cylrun::mission::{Mission, load_mission};
+use cylrun::observe::{Target, camera_fk, observation_geometry, visibility_sampled};
+use cylrun::pipeline::{
+    RunOptions, Solved, mission_scene, mission_world, platform_info, run_mission, solve_target,
+};
+use cylrun::plan::{Checker, PlannerSettings, plan_motion};
+use cylrun::platform::{Geometry, Obstacle};
+use cylrun::report::{Outcome, Report};
+use cylrun::robot::{Iso, load_chain};
+use cylrun::sim::{SimulatedArm, TrackingModel};
+use nalgebra::{Point3, Unit, Vector3};
+
+use super::common::{at, cylrun, stderr, stdout};
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cylrun-it-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn read_report(dir: &Path) -> Report {
+    let text = std::fs::read_to_string(dir.join("report.json")).expect("report.json");
+    serde_json::from_str(&text).expect("report parses as the report type")
+}
+
+fn mission(spec: &str) -> Mission {
+    load_mission(&at(spec)).unwrap_or_else(|e| panic!("{spec}: {e:?}"))
+}
+
+fn agent(m: &Mission) -> AgentCore {
+    let arm = SimulatedArm::new(
+        platform_info(m),
+        m.start.clone(),
+        TrackingModel::from_spec(&m.execution, m.robot.chain.dof()),
+    );
+    AgentCore::new(Box::new(arm))
+}
+
+fn run_in_process(m: &Mission, executor: &mut dyn Executor, dir: &Path) -> Report {
+    let mut progress = |_| {};
+    let options = RunOptions {
+        out_dir: dir,
+        progress: &mut progress,
+        run_id: "test".to_owned(),
+    };
+    run_mission(m, executor, options).expect("run")
+}
+
+#[test]
+fn the_main_job_completes_all_five_pipes_and_writes_both_reports() {
+    let dir = temp("astm");
+    let out = cylrun(&[
+        "specs/astm_bottom.yaml",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}\n{}",
+        stdout(&out),
+        stderr(&out)
+    );
+    let report = read_report(&dir);
+    assert!(report.complete);
+    assert_eq!(report.targets.len(), 5);
+    assert!(
+        report.targets.iter().all(|t| t.outcome == Outcome::Success),
+        "{}",
+        stdout(&out)
+    );
+    assert!(std::fs::read_to_string(dir.join("report.html")).is_ok_and(|h| h.contains("<svg")));
+    let table = stdout(&out);
+    insta::with_settings!({filters => vec![
+        (r"(?m) +\d+\.\d$", " [ms]"),
+        (r"verified in \d+\.\d+ s", "verified in [s]"),
+        (r"report: .*", "report: [dir]"),
+    ]}, {
+        insta::assert_snapshot!("astm_bottom_summary", table);
+    });
+}
+
+#[test]
+fn the_a2_mission_completes_too() {
+    let dir = temp("a2");
+    let out = cylrun(&[
+        "specs/astm_bottom_a2.yaml",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stdout(&out));
+    assert_eq!(read_report(&dir).summary.succeeded, 5);
+}
+
+#[test]
+fn the_report_validates_against_its_schema() {
+    let dir = temp("schema");
+    let out = cylrun(&[
+        "specs/astm_bottom.yaml",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let schema: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(at("schemas/report.schema.json")).expect("schema"),
+    )
+    .expect("json");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).expect("report"))
+            .expect("json");
+    let validator = jsonschema::validator_for(&schema).expect("schema compiles");
+    let errors: Vec<String> = validator
+        .iter_errors(&report)
+        .map(|e| e.to_string())
+        .collect();
+    assert!(errors.is_empty(), "{errors:?}");
+}
+
+#[test]
+fn verification_is_recomputed_from_the_report_alone() {
+    let dir = temp("recompute");
+    let out = cylrun(&[
+        "specs/astm_bottom.yaml",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let report = read_report(&dir);
+    // Only what the report says: the URDF path, the chain links, tip_from_camera, the target.
+    let chain = load_chain(
+        &at(&report.robot.urdf),
+        &report.robot.base_link,
+        &report.robot.tip_link,
+    )
+    .expect("urdf");
+    let mount = report.robot.tip_from_camera.to_iso();
+    for t in &report.targets {
+        let executed = t.executed.as_ref().expect("executed");
+        let v = t.verification.as_ref().expect("verified");
+        let target = Target {
+            opening: Vector3::from(t.target_base.opening_m),
+            axis: Unit::new_normalize(Vector3::from(t.target_base.axis)),
+            length: t.cavity.length_m,
+            inner_radius: t.cavity.inner_radius_m,
+            outer_radius: t.cavity.outer_radius_m,
+        };
+        let camera = camera_fk(&chain, &executed.achieved_joints_rad, &mount);
+        let g = observation_geometry(&camera, &target);
+        assert!((g.axis_error - v.axis_error_rad).abs() < 1e-9, "{}", t.id);
+        assert!((g.lateral_error - v.lateral_error_m).abs() < 1e-9);
+        assert!((g.axial_distance - v.axial_distance_m).abs() < 1e-9);
+        let visible = visibility_sampled(
+            &camera.translation.vector,
+            &target,
+            t.thresholds.clearance_m,
+            t.thresholds.visibility_samples,
+        );
+        assert!((visible - v.visibility).abs() < 1e-12);
+        assert_eq!(v.in_region, t.thresholds.contains(&g));
+    }
+}
+
+#[test]
+fn the_same_spec_gives_the_same_report() {
+    let strip = |r: &Report| {
+        let mut value = serde_json::to_value(&r.targets).expect("json");
+        scrub(&mut value);
+        value
+    };
+    let (a, b) = (temp("same-a"), temp("same-b"));
+    for dir in [&a, &b] {
+        let out = cylrun(&[
+            "specs/astm_bottom.yaml",
+            "--out",
+            &dir.display().to_string(),
+        ]);
+        assert_eq!(out.status.code(), Some(0));
+    }
+    assert_eq!(strip(&read_report(&a)), strip(&read_report(&b)));
+}
+
+/// Removes what differs between runs by nature: times and ids.
+fn scrub(value: &mut serde_json::Value) {
+    match value {
+        serde_json::Value::Object(map) => {
+            map.retain(|k, _| {
+                !(k.ends_with("_s") || k == "timings_s" || k == "plan_id" || k == "search")
+            });
+            map.values_mut().for_each(scrub);
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(scrub),
+        _ => {}
+    }
+}
+
+#[test]
+fn a_target_behind_a_wall_is_a_planning_failure_and_the_other_is_still_reported() {
+    let dir = temp("wall");
+    let out = cylrun(&[
+        "tests/fixtures/missions/blocked_wall.yaml",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", stdout(&out));
+    let report = read_report(&dir);
+    assert_eq!(report.targets[0].outcome, Outcome::Success);
+    let walled = &report.targets[1];
+    assert_eq!(walled.outcome, Outcome::PlanningFailed);
+    assert!(
+        walled
+            .reason
+            .as_deref()
+            .is_some_and(|r| r.contains("line of sight blocked by wall")),
+        "{:?}",
+        walled.reason
+    );
+    assert!(
+        walled
+            .candidates
+            .iter()
+            .all(|c| c.planning.status == "sight_blocked")
+    );
+}
+
+#[test]
+fn a_best_candidate_in_collision_falls_through_to_the_next() {
+    let mut m = mission("specs/astm_bottom.yaml");
+    m.targets.truncate(1);
+    m.survey = None;
+    // Without the clearance term the search does not see the intruder: only the planner does.
+    m.targets[0].constraints.scene_clearance_min_m = None;
+    let task = &m.targets[0];
+    let solution = solve_target(&m, task, task.known_target().expect("pose"), &m.start, None);
+    let Solved::Candidates(candidates) = &solution.outcome else {
+        panic!("feasible");
+    };
+    assert!(candidates.len() >= 2);
+    // A 1 cm ball at the gripper fingers of the best candidate only.
+    let tip = cylrun::robot::fk_tip(&m.robot.chain, &candidates[0].candidate.q);
+    let fingers = tip.transform_point(&Point3::new(0.0, 0.0, 0.1)).coords;
+    m.platform.scene.push(Obstacle {
+        name: "intruder".to_owned(),
+        base_from_shape: Iso::translation(fingers.x, fingers.y, fingers.z),
+        geometry: Geometry::Sphere { radius_m: 0.01 },
+    });
+    let dir = temp("fallthrough");
+    let mut executor = agent(&m);
+    let report = run_in_process(&m, &mut executor, &dir);
+    let t = &report.targets[0];
+    assert_eq!(t.candidates[0].planning.status, "goal_in_collision");
+    assert!(
+        t.candidates[0]
+            .planning
+            .reason
+            .as_deref()
+            .is_some_and(|r| r.contains("intruder"))
+    );
+    let executed = t.executed.as_ref().expect("a later candidate was executed");
+    assert!(executed.rank >= 2);
+    assert_eq!(t.outcome, Outcome::Success);
+}
+
+/// Re-checks a trajectory with a world at a tenth of the planner's resolution.
+fn recheck(m: &Mission, world: &CollisionWorld, waypoints: &[Vec<f64>]) {
+    let fine = PlannerSettings::from(&m.planner).resolution / 10.0;
+    let mut checker = Checker::new(&m.robot.chain, world, fine);
+    for w in waypoints {
+        assert!(checker.free(w), "waypoint in collision");
+    }
+    for pair in waypoints.windows(2) {
+        assert!(
+            checker.edge_free(&pair[0], &pair[1]),
+            "edge in collision at 10× finer resolution"
+        );
+    }
+}
+
+#[test]
+fn planned_paths_are_collision_free_at_ten_times_finer_resolution() {
+    let m = mission("specs/astm_bottom.yaml");
+    let scene = mission_scene(&m);
+    let world = mission_world(&m, &scene).expect("world");
+    let settings = PlannerSettings::from(&m.planner);
+    // From the rest posture to a view of pipe 4, with a pillar on the straight joint-space path.
+    let task = &m.targets[3];
+    let survey = m.survey.clone().expect("survey");
+    let solution = solve_target(&m, task, task.known_target().expect("pose"), &survey, None);
+    let Solved::Candidates(candidates) = &solution.outcome else {
+        panic!("feasible");
+    };
+    let goal = candidates[0].candidate.q.clone();
+    // A pillar where the flange passes on the straight segment, clear of both ends.
+    let blocked = [0.5, 0.4, 0.6, 0.3, 0.7]
+        .iter()
+        .find_map(|&t| {
+            let q: Vec<f64> = m
+                .start
+                .iter()
+                .zip(&goal)
+                .map(|(a, b)| a + (b - a) * t)
+                .collect();
+            let p = cylrun::robot::fk_tip(&m.robot.chain, &q).translation.vector;
+            let mut w = world.clone();
+            w.add_obstacle(&Obstacle {
+                name: "pillar".to_owned(),
+                base_from_shape: Iso::translation(p.x, p.y, p.z),
+                geometry: Geometry::Sphere { radius_m: 0.03 },
+            });
+            let mut c = Checker::new(&m.robot.chain, &w, settings.resolution);
+            (c.free(&m.start) && c.free(&goal) && !c.edge_free(&m.start, &goal)).then_some(w)
+        })
+        .expect("a pillar position that blocks only the straight segment");
+    let path = plan_motion(
+        &m.robot.chain,
+        &blocked,
+        &m.platform.limits,
+        &m.start,
+        &goal,
+        &settings,
+        1,
+    )
+    .expect("a path around the pillar");
+    assert!(!path.straight, "the pillar blocks the straight segment");
+    let samples: Vec<Vec<f64>> = path
+        .trajectory
+        .iter()
+        .map(|w| w.joints_rad.clone())
+        .collect();
+    recheck(&m, &blocked, &path.waypoints);
+    recheck(&m, &blocked, &samples);
+    // And the trajectories the main job executed.
+    let dir = temp("recheck");
+    let out = cylrun(&[
+        "specs/astm_bottom.yaml",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let report = read_report(&dir);
+    for t in report
+        .targets
+        .iter()
+        .filter_map(|t| t.executed.as_ref())
+        .chain(report.survey.as_ref())
+    {
+        let samples: Vec<Vec<f64>> = t.trajectory.iter().map(|w| w.joints_rad.clone()).collect();
+        recheck(&m, &world, &samples);
+    }
+}
+
+#[test]
+fn a_plan_beyond_the_velocity_limits_is_refused_and_nothing_moves() {
+    let m = mission("specs/minimal.yaml");
+    let core = agent(&m);
+    let before = core.state();
+    let mut goal = m.start.clone();
+    goal[0] += 1.0;
+    let plan = Plan {
+        protocol: cylrun::dispatch::PROTOCOL_VERSION,
+        plan_id: "too-fast".to_owned(),
+        mission: m.name.clone(),
+        target_id: "pipe".to_owned(),
+        platform: m.platform.name.clone(),
+        joint_names: m.robot.chain.joint_names(),
+        created_unix_s: cylrun::dispatch::now_unix_s(),
+        waypoints: vec![
+            cylrun::plan::TimedWaypoint {
+                t_s: 0.0,
+                joints_rad: m.start.clone(),
+            },
+            cylrun::plan::TimedWaypoint {
+                t_s: 0.1,
+                joints_rad: goal.clone(),
+            },
+        ],
+        expected_final_rad: goal,
+    };
+    let result = core.handle(&plan, &mut |_| {});
+    assert_eq!(result.status, ExecutionStatus::Refused);
+    assert!(
+        result
+            .message
+            .as_deref()
+            .is_some_and(|m| m.contains("rad/s")),
+        "{:?}",
+        result.message
+    );
+    assert_eq!(core.state(), before);
+}
+
+/// Executes through the agent, but the `fail_at`-th plan never reaches it.
+struct Flaky {
+    agent: AgentCore,
+    plans: usize,
+    fail_at: usize,
+    dir: PathBuf,
+    seen_partial: Option<Report>,
+}
+
+impl Executor for Flaky {
+    fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
+        self.plans += 1;
+        if self.plans == self.fail_at {
+            self.seen_partial = Some(read_report(&self.dir));
+            return Err(DispatchFailure {
+                message: "link down".to_owned(),
+            });
+        }
+        self.agent.execute(plan)
+    }
+}
+
+#[test]
+fn a_dispatch_failure_at_one_target_keeps_every_other_target() {
+    let m = mission("specs/astm_bottom.yaml");
+    let dir = temp("flaky");
+    // Plan 1 is the survey, plan 2 pipe_1, plan 3 pipe_2.
+    let mut flaky = Flaky {
+        agent: agent(&m),
+        plans: 0,
+        fail_at: 3,
+        dir: dir.clone(),
+        seen_partial: None,
+    };
+    let report = run_in_process(&m, &mut flaky, &dir);
+    let partial = flaky
+        .seen_partial
+        .expect("a partial report was on disk when pipe_2 failed");
+    assert!(!partial.complete);
+    assert_eq!(partial.targets.len(), 1);
+    assert_eq!(partial.targets[0].outcome, Outcome::Success);
+    let outcomes: Vec<Outcome> = report.targets.iter().map(|t| t.outcome).collect();
+    assert_eq!(outcomes[0], Outcome::Success);
+    assert_eq!(outcomes[1], Outcome::DispatchFailed);
+    assert_eq!(report.targets[1].reason.as_deref(), Some("link down"));
+    assert_eq!(outcomes.len(), 5);
+    assert_eq!(read_report(&dir), report);
+}
