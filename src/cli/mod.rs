@@ -1,6 +1,8 @@
 //! The command line: clap definitions and one function per command. `main.rs` only calls
 //! [`main`]; every command returns an [`Exit`] code.
 
+mod agent;
+mod dispatch;
 mod run;
 mod schema;
 mod self_collision;
@@ -49,6 +51,12 @@ pub struct Cli {
     /// Report directory of the main job (default `reports/<mission>/`).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Send plans to a `cylrun agent` at this Zenoh endpoint (repeatable), overriding the spec.
+    #[arg(long)]
+    pub connect: Vec<String>,
+    /// Zenoh configuration file (JSON5) for the runner's session: authentication, TLS.
+    #[arg(long)]
+    pub zenoh_config: Option<PathBuf>,
     /// The command.
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -86,6 +94,8 @@ pub enum Command {
         #[arg(long)]
         check: bool,
     },
+    /// Serve one platform over Zenoh: check and execute plans on the simulated arm.
+    Agent(agent::AgentArgs),
     /// Derive a robot's self-collision matrix by sampling (like MoveIt's setup assistant).
     SelfCollision {
         /// The URDF.
@@ -135,7 +145,15 @@ pub fn main() -> Exit {
             }),
             _,
         ) => self_collision::run(&urdf, &base, &tip, samples, seed, out.as_deref()),
-        (None, Some(spec)) => run::run(&spec, cli.out.as_deref()),
+        (None, Some(spec)) => run::run(
+            &spec,
+            cli.out.as_deref(),
+            &dispatch::DispatchOverrides {
+                connect: cli.connect,
+                zenoh_config: cli.zenoh_config,
+            },
+        ),
+        (Some(Command::Agent(args)), _) => agent::run(&args),
         (None, None) => {
             eprintln!(
                 "cylrun: give a mission to run, e.g. `cylrun specs/astm_bottom.yaml`, or see `cylrun --help`"

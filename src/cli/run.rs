@@ -5,13 +5,12 @@ use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::dispatch::{DispatchOverrides, connect};
 use super::validate::print_errors;
 use super::{Exit, MessageFormat};
-use crate::dispatch::AgentCore;
 use crate::mission::load_mission;
-use crate::pipeline::{Event, RunOptions, new_run_id, platform_info, run_mission};
+use crate::pipeline::{Event, RunOptions, new_run_id, run_mission};
 use crate::report::{Outcome, Report, summary_table};
-use crate::sim::{SimulatedArm, TrackingModel};
 
 /// The exit code of a finished run.
 pub fn exit_for(report: &Report) -> Exit {
@@ -58,7 +57,7 @@ fn progress(targets: usize) -> impl FnMut(Event) {
 }
 
 /// Runs the mission at `spec`, writing the report to `out` (default `reports/<mission>/`).
-pub fn run(spec: &Path, out: Option<&Path>) -> Exit {
+pub fn run(spec: &Path, out: Option<&Path>, overrides: &DispatchOverrides) -> Exit {
     let mission = match load_mission(spec) {
         Ok(m) => m,
         Err(errors) => {
@@ -70,19 +69,21 @@ pub fn run(spec: &Path, out: Option<&Path>) -> Exit {
         || Path::new("reports").join(&mission.name),
         Path::to_path_buf,
     );
-    let arm = SimulatedArm::new(
-        platform_info(&mission),
-        mission.start.clone(),
-        TrackingModel::from_spec(&mission.execution, mission.robot.chain.dof()),
-    );
-    let mut agent = AgentCore::new(Box::new(arm));
+    let mut link = match connect(&mission, overrides) {
+        Ok(link) => link,
+        Err(message) => {
+            eprintln!("cylrun: {message}");
+            return Exit::Dispatch;
+        }
+    };
+    eprintln!("{}", link.description);
     let mut display = progress(mission.targets.len());
     let options = RunOptions {
         out_dir: &out_dir,
         progress: &mut display,
         run_id: new_run_id(),
     };
-    match run_mission(&mission, &mut agent, options) {
+    match run_mission(&mission, &mut link.executor, options) {
         Ok(report) => {
             print!("{}", summary_table(&report));
             println!(

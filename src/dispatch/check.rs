@@ -21,6 +21,20 @@ pub struct PlatformInfo {
     pub max_plan_age_s: f64,
 }
 
+impl PlatformInfo {
+    /// The info of a compiled platform and its chain (plans older than 30 s are refused).
+    pub fn of(platform: &crate::platform::Platform, chain: &crate::robot::Chain) -> Self {
+        Self {
+            name: platform.name.clone(),
+            joint_names: chain.joint_names(),
+            lower_rad: chain.joints.iter().map(|j| j.lower).collect(),
+            upper_rad: chain.joints.iter().map(|j| j.upper).collect(),
+            velocity_rad_s: platform.limits.velocity_rad_s.clone(),
+            max_plan_age_s: 30.0,
+        }
+    }
+}
+
 /// Tolerance on limits (numerical noise of time parameterization).
 const TOLERANCE: f64 = 1e-6;
 

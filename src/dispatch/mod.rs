@@ -1,14 +1,21 @@
-//! Dispatch: the wire messages between the runner and a platform agent, and the checks an agent
-//! makes on every plan before it moves anything.
+//! Dispatch over Zenoh (protocol version 1): the wire messages, the agent (checks every plan
+//! before it moves anything, executes each plan id once, one plan at a time, cancel), the
+//! runner side (liveliness, timeouts, retries), and the key expressions of the protocol.
 
 mod agent;
 mod check;
+mod client;
 mod messages;
 mod runner;
+mod serve;
+mod transport;
 
 pub use agent::AgentCore;
 pub use check::{PlatformInfo, Refusal, check_plan};
+pub use client::{ClientSettings, ZenohExecutor};
 pub use messages::{
     ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, TrackingStats, now_unix_s,
 };
 pub use runner::{DispatchFailure, Executor};
+pub use serve::AgentServer;
+pub use transport::{Endpoints, Keys, free_loopback_port, open, session_config};

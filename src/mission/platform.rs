@@ -92,12 +92,14 @@ pub fn compile_platform(
     };
     let robot = compile_robot(&layer, mission_robot, errors);
     let mut check = Checker { file, errors };
-    if spec.name.trim().is_empty() {
-        check.error(
-            ErrorKind::Schema,
+    let key_safe = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
+    if spec.name.is_empty() || !spec.name.chars().all(key_safe) {
+        check.error_with_help(
+            ErrorKind::OutOfRange,
             &format!("{pointer}/name"),
-            "the platform name is empty",
-            "a name",
+            format!("`{}` is not a usable platform name", spec.name),
+            "letters, digits, `_` or `-`",
+            "the name is part of every Zenoh key of the platform (cylrun/<platform>/execute)",
         );
     }
     let world_from_base = check.pose(&format!("{pointer}/world_from_base"), &spec.world_from_base);

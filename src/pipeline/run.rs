@@ -47,15 +47,7 @@ pub struct RunOptions<'a> {
 
 /// What the platform agent needs to know, from the mission.
 pub fn platform_info(mission: &Mission) -> PlatformInfo {
-    let chain = &mission.robot.chain;
-    PlatformInfo {
-        name: mission.platform.name.clone(),
-        joint_names: chain.joint_names(),
-        lower_rad: chain.joints.iter().map(|j| j.lower).collect(),
-        upper_rad: chain.joints.iter().map(|j| j.upper).collect(),
-        velocity_rad_s: mission.platform.limits.velocity_rad_s.clone(),
-        max_plan_age_s: 30.0,
-    }
+    PlatformInfo::of(&mission.platform, &mission.robot.chain)
 }
 
 /// A run id: the start time and process id, in hex (unique per run, not reproducible).

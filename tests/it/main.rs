@@ -1,6 +1,7 @@
 //! Integration tests: one binary (every test binary that links Zenoh is large and slow to link).
 
 mod common;
+mod dispatch;
 mod fk;
 mod mission;
 mod solver;

@@ -1,0 +1,105 @@
+//! `cylrun agent`: serve one platform over Zenoh until stopped.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use clap::Args;
+
+use super::Exit;
+use super::validate::print_errors;
+use crate::dispatch::{AgentCore, AgentServer, Endpoints, PlatformInfo, open};
+use crate::mission::load_platform;
+use crate::sim::{SimulatedArm, TrackingModel};
+
+/// Arguments of `cylrun agent`.
+#[derive(Debug, Args)]
+pub struct AgentArgs {
+    /// The platform file to serve.
+    #[arg(long)]
+    pub platform: PathBuf,
+    /// Endpoint to listen on (repeatable); default `tcp/127.0.0.1:7447` without `--connect`.
+    #[arg(long)]
+    pub listen: Vec<String>,
+    /// Endpoint to connect to, e.g. a `zenohd` router (repeatable).
+    #[arg(long)]
+    pub connect: Vec<String>,
+    /// Zenoh configuration file (JSON5): authentication, TLS, access control.
+    #[arg(long)]
+    pub zenoh_config: Option<PathBuf>,
+    /// Prefix of the key expressions.
+    #[arg(long, default_value = "cylrun")]
+    pub key_prefix: String,
+    /// Playback speed of the simulated arm: 1 real time, 0 instant.
+    #[arg(long, default_value_t = 1.0)]
+    pub realtime: f64,
+    /// σ of the simulated tracking error per joint, rad.
+    #[arg(long, default_value_t = 0.001)]
+    pub noise_std: f64,
+    /// Seed of the tracking error.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Plans older than this are refused, s.
+    #[arg(long, default_value_t = 30.0)]
+    pub max_plan_age: f64,
+}
+
+/// Serves until the process is stopped.
+pub fn run(args: &AgentArgs) -> Exit {
+    let (platform, robot) = match load_platform(&args.platform) {
+        Ok(ok) => ok,
+        Err(errors) => {
+            print_errors(&errors, super::MessageFormat::Human);
+            return Exit::InvalidInput;
+        }
+    };
+    let Some(start) = robot.start.clone() else {
+        eprintln!("cylrun: the platform has no start posture");
+        return Exit::InvalidInput;
+    };
+    let dof = robot.model.chain.dof();
+    let info = PlatformInfo {
+        max_plan_age_s: args.max_plan_age,
+        ..PlatformInfo::of(&platform, &robot.model.chain)
+    };
+    let model = TrackingModel {
+        noise_std: vec![args.noise_std; dof],
+        bias: vec![0.0; dof],
+        rng_seed: args.seed,
+        realtime_factor: args.realtime,
+    };
+    let core = Arc::new(AgentCore::new(Box::new(SimulatedArm::new(
+        info, start, model,
+    ))));
+    let listen = if args.listen.is_empty() && args.connect.is_empty() && args.zenoh_config.is_none()
+    {
+        vec!["tcp/127.0.0.1:7447".to_owned()]
+    } else {
+        args.listen.clone()
+    };
+    let endpoints = Endpoints {
+        listen: listen.clone(),
+        connect: args.connect.clone(),
+        config_file: args.zenoh_config.clone(),
+    };
+    let server = match open(&endpoints).and_then(|s| AgentServer::start(s, core, &args.key_prefix))
+    {
+        Ok(server) => server,
+        Err(message) => {
+            eprintln!("cylrun: {message}");
+            return Exit::Dispatch;
+        }
+    };
+    println!(
+        "agent ready: platform `{}` · {} · keys {} (execute, joint_states, cancel, agent)",
+        platform.name,
+        if listen.is_empty() {
+            format!("connecting to {}", args.connect.join(", "))
+        } else {
+            format!("listening on {}", listen.join(", "))
+        },
+        server.keys().execute().trim_end_matches("/execute"),
+    );
+    loop {
+        std::thread::park();
+    }
+}

@@ -1,0 +1,182 @@
+//! The runner side over Zenoh: wait for the agent's liveliness token, send each plan as an
+//! `execute` query with a timeout, retry with the same plan id, and fail the dispatch when the
+//! token disappears during execution.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use zenoh::Wait;
+use zenoh::pubsub::Subscriber;
+use zenoh::sample::SampleKind;
+use zenoh::session::Session;
+
+use super::messages::{ExecutionResult, Plan};
+use super::runner::{DispatchFailure, Executor};
+use super::transport::Keys;
+
+/// Timeouts and retries of the runner.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClientSettings {
+    /// How long to wait for the agent's token.
+    pub connect_timeout: Duration,
+    /// Added to each plan's duration for the query timeout.
+    pub query_timeout: Duration,
+    /// Retries of a query without an answer.
+    pub retries: u32,
+}
+
+/// Plans to a remote (or embedded) agent over Zenoh.
+pub struct ZenohExecutor {
+    session: Session,
+    keys: Keys,
+    settings: ClientSettings,
+    alive: Arc<AtomicBool>,
+    _watch: Subscriber<()>,
+    /// Where the session connects, for messages.
+    endpoints: String,
+}
+
+impl ZenohExecutor {
+    /// Waits for the agent's liveliness token, then returns an executor.
+    ///
+    /// # Errors
+    /// A [`DispatchFailure`] naming the key waited for and the endpoints when no agent answers.
+    pub fn connect(
+        session: Session,
+        keys: Keys,
+        settings: ClientSettings,
+        endpoints: &[String],
+    ) -> Result<Self, DispatchFailure> {
+        let endpoints = if endpoints.is_empty() {
+            "(no endpoints)".to_owned()
+        } else {
+            endpoints.join(", ")
+        };
+        let alive = Arc::new(AtomicBool::new(false));
+        let flag = alive.clone();
+        let watch = session
+            .liveliness()
+            .declare_subscriber(keys.agent())
+            .history(true)
+            .callback(move |sample| flag.store(sample.kind() == SampleKind::Put, Ordering::SeqCst))
+            .wait()
+            .map_err(|e| DispatchFailure {
+                message: format!("cannot watch {}: {e}", keys.agent()),
+            })?;
+        let deadline = Instant::now() + settings.connect_timeout;
+        while !alive.load(Ordering::SeqCst) {
+            if Instant::now() >= deadline {
+                return Err(DispatchFailure {
+                    message: format!(
+                        "no platform agent: waited {:.1} s for the liveliness token `{}` on {endpoints}",
+                        settings.connect_timeout.as_secs_f64(),
+                        keys.agent()
+                    ),
+                });
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        Ok(Self {
+            session,
+            keys,
+            settings,
+            alive,
+            _watch: watch,
+            endpoints,
+        })
+    }
+
+    /// Asks the agent to stop the running plan at its next waypoint.
+    ///
+    /// # Errors
+    /// Zenoh's message.
+    pub fn cancel(&self) -> Result<(), String> {
+        self.session
+            .put(self.keys.cancel(), "cancel")
+            .wait()
+            .map_err(|e| e.to_string())
+    }
+
+    fn lost(&self) -> DispatchFailure {
+        DispatchFailure {
+            message: format!(
+                "the agent's liveliness token `{}` disappeared (agent gone or unreachable on {})",
+                self.keys.agent(),
+                self.endpoints
+            ),
+        }
+    }
+
+    /// One query attempt: `Ok(Some)` with the answer, `Ok(None)` when it timed out.
+    fn attempt(
+        &self,
+        body: &[u8],
+        timeout: Duration,
+    ) -> Result<Option<ExecutionResult>, DispatchFailure> {
+        let replies = self
+            .session
+            .get(self.keys.execute())
+            .payload(body.to_vec())
+            .timeout(timeout)
+            .wait()
+            .map_err(|e| DispatchFailure {
+                message: format!("query {}: {e}", self.keys.execute()),
+            })?;
+        loop {
+            if !self.alive.load(Ordering::SeqCst) {
+                return Err(self.lost());
+            }
+            match replies.recv_timeout(Duration::from_millis(50)) {
+                Ok(Some(reply)) => {
+                    return match reply.result() {
+                        Ok(sample) => serde_json::from_slice(&sample.payload().to_bytes())
+                            .map(Some)
+                            .map_err(|e| DispatchFailure {
+                                message: format!(
+                                    "unreadable answer from {}: {e}",
+                                    self.keys.execute()
+                                ),
+                            }),
+                        Err(err) => Err(DispatchFailure {
+                            message: format!(
+                                "{} answered an error: {}",
+                                self.keys.execute(),
+                                String::from_utf8_lossy(&err.payload().to_bytes())
+                            ),
+                        }),
+                    };
+                }
+                Ok(None) => {}
+                // The channel closes when the query is finalized: the timeout passed unanswered.
+                Err(_) => return Ok(None),
+            }
+        }
+    }
+}
+
+impl Executor for ZenohExecutor {
+    fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
+        if !self.alive.load(Ordering::SeqCst) {
+            return Err(self.lost());
+        }
+        let body = serde_json::to_vec(plan).map_err(|e| DispatchFailure {
+            message: e.to_string(),
+        })?;
+        let timeout = Duration::from_secs_f64(plan.duration_s()) + self.settings.query_timeout;
+        for _ in 0..=self.settings.retries {
+            if let Some(result) = self.attempt(&body, timeout)? {
+                return Ok(result);
+            }
+        }
+        Err(DispatchFailure {
+            message: format!(
+                "no answer from `{}` in {} attempts (timeout {:.1} s each; plan {})",
+                self.keys.execute(),
+                self.settings.retries + 1,
+                timeout.as_secs_f64(),
+                plan.plan_id
+            ),
+        })
+    }
+}

@@ -1,0 +1,118 @@
+//! The agent over Zenoh: declares the liveliness token, answers `execute` queries through the
+//! [`AgentCore`] (each query on its own thread, so a second concurrent plan is answered `busy`
+//! at once), publishes joint states while moving, listens for `cancel`.
+
+use std::sync::Arc;
+
+use zenoh::Wait;
+use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::Subscriber;
+use zenoh::query::Queryable;
+use zenoh::session::Session;
+
+use super::agent::AgentCore;
+use super::messages::{ExecutionResult, ExecutionStatus, PROTOCOL_VERSION, Plan, now_unix_s};
+use super::transport::Keys;
+
+/// A serving agent; dropping it withdraws the token and closes the session.
+pub struct AgentServer {
+    core: Arc<AgentCore>,
+    keys: Keys,
+    _token: LivelinessToken,
+    _execute: Queryable<()>,
+    _cancel: Subscriber<()>,
+    session: Session,
+}
+
+fn malformed(message: String) -> ExecutionResult {
+    let now = now_unix_s();
+    ExecutionResult {
+        protocol: PROTOCOL_VERSION,
+        plan_id: String::new(),
+        status: ExecutionStatus::Refused,
+        message: Some(message),
+        measured_final_rad: Vec::new(),
+        stopped_at_waypoint: None,
+        started_unix_s: now,
+        finished_unix_s: now,
+        tracking: Default::default(),
+        replayed: false,
+    }
+}
+
+impl AgentServer {
+    /// Starts serving `core` on `session` under `prefix`.
+    ///
+    /// # Errors
+    /// Zenoh's message when a declaration fails.
+    pub fn start(session: Session, core: Arc<AgentCore>, prefix: &str) -> Result<Self, String> {
+        let keys = Keys::new(prefix, &core.info().name);
+        let publisher = Arc::new(
+            session
+                .declare_publisher(keys.joint_states())
+                .wait()
+                .map_err(|e| format!("declare {}: {e}", keys.joint_states()))?,
+        );
+        let handler_core = core.clone();
+        let execute = session
+            .declare_queryable(keys.execute())
+            .callback(move |query| {
+                let core = handler_core.clone();
+                let publisher = publisher.clone();
+                std::thread::spawn(move || {
+                    let bytes = query
+                        .payload()
+                        .map(|p| p.to_bytes().into_owned())
+                        .unwrap_or_default();
+                    let result = match serde_json::from_slice::<Plan>(&bytes) {
+                        Ok(plan) => core.handle(&plan, &mut |state| {
+                            if let Ok(json) = serde_json::to_vec(&state) {
+                                let _ = publisher.put(json).wait();
+                            }
+                        }),
+                        Err(e) => malformed(format!("malformed plan: {e}")),
+                    };
+                    let body = serde_json::to_vec(&result).unwrap_or_default();
+                    if let Err(e) = query.reply(query.key_expr().clone(), body).wait() {
+                        tracing::warn!("cannot reply to {}: {e}", query.key_expr());
+                    }
+                });
+            })
+            .wait()
+            .map_err(|e| format!("declare {}: {e}", keys.execute()))?;
+        let cancel_core = core.clone();
+        let cancel = session
+            .declare_subscriber(keys.cancel())
+            .callback(move |_| cancel_core.cancel())
+            .wait()
+            .map_err(|e| format!("declare {}: {e}", keys.cancel()))?;
+        let token = session
+            .liveliness()
+            .declare_token(keys.agent())
+            .wait()
+            .map_err(|e| format!("declare the liveliness token {}: {e}", keys.agent()))?;
+        Ok(Self {
+            core,
+            keys,
+            _token: token,
+            _execute: execute,
+            _cancel: cancel,
+            session,
+        })
+    }
+
+    /// The keys served.
+    pub fn keys(&self) -> &Keys {
+        &self.keys
+    }
+
+    /// The agent's core.
+    pub fn core(&self) -> &Arc<AgentCore> {
+        &self.core
+    }
+
+    /// The session (for tests and the embedded mode).
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+}

@@ -1,0 +1,126 @@
+//! Zenoh sessions and key expressions of the cylrun protocol.
+//!
+//! Under a prefix (default `cylrun`) each platform has, in the manner of a ROS 2 driver:
+//!
+//! | key | kind | payload |
+//! |---|---|---|
+//! | `<prefix>/<platform>/execute` | queryable | request [`Plan`](super::Plan), reply [`ExecutionResult`](super::ExecutionResult) |
+//! | `<prefix>/<platform>/joint_states` | publication | [`JointState`](super::JointState) while moving |
+//! | `<prefix>/<platform>/cancel` | subscription | any payload: stop at the next waypoint |
+//! | `<prefix>/<platform>/agent` | liveliness token | present while the agent serves |
+//!
+//! Payloads are JSON (UTF-8). Without a Zenoh configuration file, sessions are peers with
+//! multicast and gossip scouting off, so they only talk to the endpoints they are given.
+
+use zenoh::{Config, Session, Wait};
+
+/// The key expressions of one platform.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Keys {
+    prefix: String,
+    platform: String,
+}
+
+impl Keys {
+    /// Keys for `platform` under `prefix`.
+    pub fn new(prefix: &str, platform: &str) -> Self {
+        Self {
+            prefix: prefix.trim_matches('/').to_owned(),
+            platform: platform.to_owned(),
+        }
+    }
+
+    fn key(&self, leaf: &str) -> String {
+        format!("{}/{}/{leaf}", self.prefix, self.platform)
+    }
+
+    /// The execute queryable.
+    pub fn execute(&self) -> String {
+        self.key("execute")
+    }
+
+    /// The joint-state publication.
+    pub fn joint_states(&self) -> String {
+        self.key("joint_states")
+    }
+
+    /// The cancel subscription.
+    pub fn cancel(&self) -> String {
+        self.key("cancel")
+    }
+
+    /// The agent's liveliness token.
+    pub fn agent(&self) -> String {
+        self.key("agent")
+    }
+}
+
+/// Where a session listens and connects, and an optional Zenoh configuration file (JSON5) for
+/// everything else: authentication, TLS, access control.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Endpoints {
+    /// Endpoints to listen on, e.g. `tcp/0.0.0.0:7447`.
+    pub listen: Vec<String>,
+    /// Endpoints to connect to, e.g. `tcp/192.168.1.20:7447`.
+    pub connect: Vec<String>,
+    /// A Zenoh configuration file.
+    pub config_file: Option<std::path::PathBuf>,
+}
+
+fn json_list(items: &[String]) -> String {
+    serde_json::to_string(items).unwrap_or_else(|_| "[]".to_owned())
+}
+
+/// The session configuration for `endpoints`.
+///
+/// # Errors
+/// A message when the configuration file cannot be read or a value is rejected.
+pub fn session_config(endpoints: &Endpoints) -> Result<Config, String> {
+    let mut config = match &endpoints.config_file {
+        Some(path) => Config::from_file(path)
+            .map_err(|e| format!("Zenoh configuration `{}`: {e}", path.display()))?,
+        None => {
+            let mut c = Config::default();
+            for (key, value) in [
+                ("mode", "\"peer\""),
+                ("scouting/multicast/enabled", "false"),
+                ("scouting/gossip/enabled", "false"),
+            ] {
+                c.insert_json5(key, value)
+                    .map_err(|e| format!("Zenoh configuration {key}: {e}"))?;
+            }
+            c
+        }
+    };
+    if !endpoints.listen.is_empty() {
+        config
+            .insert_json5("listen/endpoints", &json_list(&endpoints.listen))
+            .map_err(|e| format!("listen endpoints: {e}"))?;
+    }
+    if !endpoints.connect.is_empty() {
+        config
+            .insert_json5("connect/endpoints", &json_list(&endpoints.connect))
+            .map_err(|e| format!("connect endpoints: {e}"))?;
+    }
+    Ok(config)
+}
+
+/// Opens a session.
+///
+/// # Errors
+/// Zenoh's message, e.g. when an endpoint cannot be bound.
+pub fn open(endpoints: &Endpoints) -> Result<Session, String> {
+    let config = session_config(endpoints)?;
+    zenoh::open(config)
+        .wait()
+        .map_err(|e| format!("cannot open a Zenoh session: {e}"))
+}
+
+/// A free TCP port on loopback (bound and released; for the embedded agent).
+///
+/// # Errors
+/// The OS error when no port can be bound.
+pub fn free_loopback_port() -> std::io::Result<u16> {
+    let listener = std::net::TcpListener::bind(("127.0.0.1", 0))?;
+    Ok(listener.local_addr()?.port())
+}

@@ -1,0 +1,93 @@
+"""Drives a running `cylrun agent` with the official eclipse-zenoh client.
+
+Usage: python agent_client.py ENDPOINT [PLATFORM]
+
+Checks the protocol with a client cylrun did not write: the agent's liveliness token is
+visible; a valid plan is executed; a plan with a joint beyond its limit and a malformed
+payload are refused with a reason; a retry of an executed plan id is answered from the store.
+Exits non-zero on the first failed check.
+"""
+
+import json
+import sys
+import time
+
+import zenoh
+
+ENDPOINT = sys.argv[1]
+PLATFORM = sys.argv[2] if len(sys.argv) > 2 else "tabletop"
+PREFIX = f"cylrun/{PLATFORM}"
+JOINTS = [f"joint{i}" for i in range(1, 7)]
+START = [0.0] * 6  # the tabletop platform's start posture (stowed)
+
+
+def check(condition, message):
+    if not condition:
+        print(f"FAIL: {message}", file=sys.stderr)
+        sys.exit(1)
+    print(f"ok: {message}")
+
+
+def plan(plan_id, goal):
+    return {
+        "protocol": 1,
+        "plan_id": plan_id,
+        "mission": "interop",
+        "target_id": "python",
+        "platform": PLATFORM,
+        "joint_names": JOINTS,
+        "created_unix_s": time.time(),
+        "waypoints": [
+            {"t_s": 0.0, "joints_rad": START},
+            {"t_s": 1.0, "joints_rad": goal},
+        ],
+        "expected_final_rad": goal,
+    }
+
+
+def execute(session, payload):
+    replies = list(session.get(f"{PREFIX}/execute", payload=payload, timeout=10.0))
+    check(len(replies) == 1, f"one reply to an execute query ({len(replies)})")
+    reply = replies[0]
+    check(reply.ok is not None, "the reply is not an error")
+    return json.loads(reply.ok.payload.to_bytes())
+
+
+def main():
+    config = zenoh.Config()
+    config.insert_json5("mode", '"peer"')
+    config.insert_json5("scouting/multicast/enabled", "false")
+    config.insert_json5("connect/endpoints", json.dumps([ENDPOINT]))
+    with zenoh.open(config) as session:
+        deadline = time.time() + 10.0
+        alive = False
+        while not alive and time.time() < deadline:
+            alive = any(r.ok is not None for r in session.liveliness().get(f"{PREFIX}/agent", timeout=1.0))
+        check(alive, f"liveliness token {PREFIX}/agent is declared")
+
+        goal = [0.1, 0.2, -0.2, 0.0, 0.1, 0.0]
+        result = execute(session, json.dumps(plan("py-valid", goal)).encode())
+        check(result["status"] == "succeeded", f"a valid plan is executed ({result['status']})")
+        check(result["plan_id"] == "py-valid", "the reply names the plan")
+        check(max(abs(a - b) for a, b in zip(result["measured_final_rad"], goal)) < 0.01,
+              "the measured final state is near the goal")
+
+        again = execute(session, json.dumps(plan("py-valid", goal)).encode())
+        check(again["replayed"] is True and again["measured_final_rad"] == result["measured_final_rad"],
+              "a retried plan id is answered from the store, not executed again")
+
+        beyond = [0.1, 0.2, -0.2, 0.0, 1.5, 0.0]  # joint5's limit is ±1.22 rad
+        bad = plan("py-beyond", beyond)
+        bad["waypoints"][0]["joints_rad"] = goal
+        bad["waypoints"][1]["t_s"] = 5.0
+        result = execute(session, json.dumps(bad).encode())
+        check(result["status"] == "refused", f"a joint beyond its limit is refused ({result['status']})")
+        check("joint5" in (result.get("message") or ""), f"the refusal names the joint: {result.get('message')}")
+
+        result = execute(session, b"this is not a plan")
+        check(result["status"] == "refused", "a malformed payload is refused")
+        check("malformed" in (result.get("message") or ""), f"the refusal says why: {result.get('message')}")
+
+
+if __name__ == "__main__":
+    main()

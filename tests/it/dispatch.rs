@@ -1,0 +1,448 @@
+//! Dispatch over real Zenoh sessions on loopback (scouting off), with the faults a deployment
+//! meets. Every wait is bounded.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use cylrun::dispatch::{
+    AgentCore, AgentServer, ClientSettings, Endpoints, ExecutionStatus, Executor, Keys,
+    PROTOCOL_VERSION, Plan, ZenohExecutor, free_loopback_port, now_unix_s, open,
+};
+use cylrun::mission::{Mission, load_mission};
+use cylrun::pipeline::platform_info;
+use cylrun::plan::TimedWaypoint;
+use cylrun::report::{Outcome, Report};
+use cylrun::sim::{SimulatedArm, TrackingModel};
+
+use super::common::{at, root, stderr, stdout};
+
+/// A `cylrun agent` child process, killed on drop.
+struct AgentProcess {
+    child: Child,
+    endpoint: String,
+}
+
+impl Drop for AgentProcess {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Starts `cylrun agent` on a free port and waits (at most 10 s) for its ready line.
+fn spawn_agent(extra: &[&str]) -> AgentProcess {
+    let port = free_loopback_port().expect("port");
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cylrun"))
+        .args([
+            "agent",
+            "--platform",
+            "robots/platforms/tabletop.yaml",
+            "--listen",
+            &endpoint,
+        ])
+        .args(extra)
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("agent starts");
+    let stdout = child.stdout.take().expect("stdout");
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let line = rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("agent ready within 10 s");
+    assert!(line.starts_with("agent ready"), "{line}");
+    AgentProcess { child, endpoint }
+}
+
+/// Runs the binary, killing it if it takes longer than `limit`.
+fn run_bounded(args: &[&str], limit: Duration) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cylrun"))
+        .args(args)
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("cylrun runs");
+    let deadline = Instant::now() + limit;
+    while child.try_wait().ok().flatten().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("cylrun {args:?} took longer than {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cylrun-dispatch-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn read_report(dir: &Path) -> Option<Report> {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).ok()?).ok()
+}
+
+fn mission(spec: &str) -> Mission {
+    load_mission(&at(spec)).unwrap_or_else(|e| panic!("{spec}: {e:?}"))
+}
+
+fn settings() -> ClientSettings {
+    ClientSettings {
+        connect_timeout: Duration::from_secs(5),
+        query_timeout: Duration::from_secs(5),
+        retries: 1,
+    }
+}
+
+/// A runner session connected to `endpoint`, once it sees the agent.
+fn runner_for(m: &Mission, endpoint: &str) -> ZenohExecutor {
+    let session = open(&Endpoints {
+        connect: vec![endpoint.to_owned()],
+        ..Endpoints::default()
+    })
+    .expect("runner session");
+    ZenohExecutor::connect(
+        session,
+        Keys::new("cylrun", &m.platform.name),
+        settings(),
+        &[endpoint.to_owned()],
+    )
+    .expect("agent seen")
+}
+
+/// An agent served in this process on a free loopback port, and a runner connected to it.
+fn in_process(m: &Mission, realtime: f64) -> (AgentServer, ZenohExecutor, String) {
+    let model = TrackingModel {
+        realtime_factor: realtime,
+        ..TrackingModel::from_spec(&m.execution, 6)
+    };
+    let core = Arc::new(AgentCore::new(Box::new(SimulatedArm::new(
+        platform_info(m),
+        m.start.clone(),
+        model,
+    ))));
+    let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
+    let agent_session = open(&Endpoints {
+        listen: vec![endpoint.clone()],
+        ..Endpoints::default()
+    })
+    .expect("agent session");
+    let server = AgentServer::start(agent_session, core, "cylrun").expect("serve");
+    let executor = runner_for(m, &endpoint);
+    (server, executor, endpoint)
+}
+
+fn plan(m: &Mission, id: &str, from: &[f64], to: &[f64], seconds: f64) -> Plan {
+    let steps = 20;
+    let waypoints = (0..=steps)
+        .map(|k| {
+            let s = k as f64 / steps as f64;
+            TimedWaypoint {
+                t_s: seconds * s,
+                joints_rad: from.iter().zip(to).map(|(a, b)| a + (b - a) * s).collect(),
+            }
+        })
+        .collect();
+    Plan {
+        protocol: PROTOCOL_VERSION,
+        plan_id: id.to_owned(),
+        mission: m.name.clone(),
+        target_id: "test".to_owned(),
+        platform: m.platform.name.clone(),
+        joint_names: m.robot.chain.joint_names(),
+        created_unix_s: now_unix_s(),
+        waypoints,
+        expected_final_rad: to.to_vec(),
+    }
+}
+
+fn near(m: &Mission) -> Vec<f64> {
+    let mut q = m.start.clone();
+    q[1] += 0.3;
+    q[2] -= 0.3;
+    q
+}
+
+#[test]
+fn a_mission_runs_against_a_separate_agent_process() {
+    let agent = spawn_agent(&["--realtime", "0"]);
+    let dir = temp("remote");
+    let out = run_bounded(
+        &[
+            "specs/astm_bottom.yaml",
+            "--connect",
+            &agent.endpoint,
+            "--out",
+            &dir.display().to_string(),
+        ],
+        Duration::from_secs(120),
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}\n{}",
+        stdout(&out),
+        stderr(&out)
+    );
+    assert_eq!(read_report(&dir).map(|r| r.summary.succeeded), Some(5));
+    assert!(stderr(&out).contains(&format!("dispatch: Zenoh to {}", agent.endpoint)));
+}
+
+#[test]
+fn no_agent_is_a_clear_error_with_exit_3() {
+    let out = run_bounded(
+        &["tests/fixtures/missions/remote_minimal.yaml"],
+        Duration::from_secs(30),
+    );
+    assert_eq!(out.status.code(), Some(3));
+    let err = stderr(&out);
+    assert!(
+        err.contains("cylrun/tabletop/agent") && err.contains("tcp/127.0.0.1:1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_agent_killed_mid_mission_fails_the_dispatch_and_keeps_the_report() {
+    let mut agent = spawn_agent(&["--realtime", "1"]);
+    let dir = temp("killed");
+    let spec = "specs/astm_bottom.yaml".to_owned();
+    let out_dir = dir.display().to_string();
+    let endpoint = agent.endpoint.clone();
+    let runner = std::thread::spawn(move || {
+        run_bounded(
+            &[&spec, "--connect", &endpoint, "--out", &out_dir],
+            Duration::from_secs(120),
+        )
+    });
+    // Wait for the first target to finish, then kill the agent while the next one runs.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while read_report(&dir).is_none_or(|r| r.targets.is_empty()) {
+        assert!(Instant::now() < deadline, "first target did not finish");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = agent.child.kill();
+    let out = runner.join().expect("runner thread");
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}\n{}",
+        stdout(&out),
+        stderr(&out)
+    );
+    let report = read_report(&dir).expect("report written");
+    assert!(report.complete);
+    assert_eq!(report.targets.len(), 5, "every target is reported");
+    assert_eq!(report.targets[0].outcome, Outcome::Success);
+    let failed: Vec<&str> = report.targets[1..]
+        .iter()
+        .filter(|t| t.outcome == Outcome::DispatchFailed)
+        .map(|t| t.id.as_str())
+        .collect();
+    assert_eq!(
+        failed.len(),
+        4,
+        "{:?}",
+        report.targets.iter().map(|t| t.outcome).collect::<Vec<_>>()
+    );
+    assert!(
+        report.targets[1]
+            .reason
+            .as_deref()
+            .is_some_and(|r| r.contains("liveliness")),
+        "{:?}",
+        report.targets[1].reason
+    );
+}
+
+#[test]
+fn a_duplicate_plan_id_is_executed_once() {
+    let m = mission("specs/minimal.yaml");
+    let (server, mut runner, _) = in_process(&m, 0.0);
+    let p = plan(&m, "twice", &m.start, &near(&m), 1.0);
+    let first = runner.execute(&p).expect("answer");
+    assert_eq!(first.status, ExecutionStatus::Succeeded);
+    assert!(!first.replayed);
+    let state = server.core().state();
+    let second = runner.execute(&p).expect("answer");
+    assert!(second.replayed);
+    assert_eq!(second.measured_final_rad, first.measured_final_rad);
+    // Executing again would have drawn new tracking noise.
+    assert_eq!(server.core().state(), state);
+}
+
+#[test]
+fn an_invalid_plan_is_refused_and_the_arm_does_not_move() {
+    let m = mission("specs/minimal.yaml");
+    let (server, mut runner, _) = in_process(&m, 0.0);
+    let before = server.core().state();
+    let mut beyond = near(&m);
+    beyond[4] = 1.5;
+    let result = runner
+        .execute(&plan(&m, "beyond", &m.start, &beyond, 10.0))
+        .expect("answer");
+    assert_eq!(result.status, ExecutionStatus::Refused);
+    assert!(
+        result
+            .message
+            .as_deref()
+            .is_some_and(|s| s.contains("joint5")),
+        "{:?}",
+        result.message
+    );
+    assert_eq!(server.core().state(), before);
+    let mut stale = plan(&m, "stale", &m.start, &near(&m), 1.0);
+    stale.created_unix_s -= 3600.0;
+    assert_eq!(
+        runner.execute(&stale).expect("answer").status,
+        ExecutionStatus::Refused
+    );
+    let mut backwards = plan(&m, "backwards", &m.start, &near(&m), 1.0);
+    backwards.waypoints[3].t_s = 0.0;
+    assert_eq!(
+        runner.execute(&backwards).expect("answer").status,
+        ExecutionStatus::Refused
+    );
+    assert_eq!(server.core().state(), before);
+}
+
+#[test]
+fn a_plan_for_another_platform_is_refused() {
+    let m = mission("specs/minimal.yaml");
+    let (_server, mut runner, _) = in_process(&m, 0.0);
+    let mut p = plan(&m, "elsewhere", &m.start, &near(&m), 1.0);
+    p.platform = "a2".to_owned();
+    // Sent to this platform's key anyway (a misrouted plan).
+    let result = runner.execute(&p).expect("answer");
+    assert_eq!(result.status, ExecutionStatus::Refused);
+    assert!(
+        result
+            .message
+            .as_deref()
+            .is_some_and(|s| s.contains("platform `a2`")),
+        "{:?}",
+        result.message
+    );
+}
+
+#[test]
+fn one_plan_at_a_time_and_cancel_stops_at_a_waypoint() {
+    let m = mission("specs/minimal.yaml");
+    let (_server, mut runner, endpoint) = in_process(&m, 1.0);
+    let long = plan(&m, "long", &m.start, &near(&m), 2.0);
+    let first = {
+        let long = long.clone();
+        std::thread::spawn(move || runner.execute(&long))
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    // A second client sends a plan while the first executes; then cancels the first.
+    let mut other = runner_for(&m, &endpoint);
+    let busy = other
+        .execute(&plan(&m, "second", &m.start, &near(&m), 1.0))
+        .expect("answer");
+    assert_eq!(busy.status, ExecutionStatus::Busy);
+    other.cancel().expect("cancel sent");
+    let result = first.join().expect("thread").expect("answer");
+    assert_eq!(
+        result.status,
+        ExecutionStatus::Cancelled,
+        "{:?}",
+        result.message
+    );
+    let stopped = result.stopped_at_waypoint.expect("waypoint");
+    assert!(stopped < long.waypoints.len() - 1);
+    let at = &long.waypoints[stopped].joints_rad;
+    let gap = result
+        .measured_final_rad
+        .iter()
+        .zip(at)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(gap < 0.01, "stopped where it says ({gap})");
+}
+
+#[test]
+fn authentication_and_access_control_come_from_the_zenoh_configuration() {
+    let agent = spawn_agent(&[
+        "--realtime",
+        "0",
+        "--zenoh-config",
+        "robots/zenoh/agent.json5",
+    ]);
+    let dir = temp("auth");
+    let d = dir.display().to_string();
+    let runner = run_bounded(
+        &[
+            "tests/fixtures/missions/remote_minimal.yaml",
+            "--connect",
+            &agent.endpoint,
+            "--zenoh-config",
+            "robots/zenoh/runner.json5",
+            "--out",
+            &d,
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(
+        runner.status.code(),
+        Some(0),
+        "the runner identity may execute: {}",
+        stderr(&runner)
+    );
+    // The observer identity sees the agent but its execute query is denied.
+    let observer = run_bounded(
+        &[
+            "tests/fixtures/missions/remote_minimal.yaml",
+            "--connect",
+            &agent.endpoint,
+            "--zenoh-config",
+            "robots/zenoh/observer.json5",
+            "--out",
+            &d,
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(observer.status.code(), Some(3), "{}", stdout(&observer));
+    assert_eq!(
+        read_report(&dir).map(|r| r.targets[0].outcome),
+        Some(Outcome::DispatchFailed)
+    );
+    // Wrong credentials: the session is refused, so no agent is seen.
+    let wrong = temp("wrong-creds").with_extension("json5");
+    std::fs::write(
+        &wrong,
+        r#"{ mode: "peer", scouting: { multicast: { enabled: false }, gossip: { enabled: false } },
+             transport: { auth: { usrpwd: { user: "runner", password: "not-the-secret" } } } }"#,
+    )
+    .expect("write");
+    let refused = run_bounded(
+        &[
+            "tests/fixtures/missions/remote_minimal.yaml",
+            "--connect",
+            &agent.endpoint,
+            "--zenoh-config",
+            &wrong.display().to_string(),
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(refused.status.code(), Some(3));
+    assert!(
+        stderr(&refused).contains("no platform agent"),
+        "{}",
+        stderr(&refused)
+    );
+}
