@@ -7,7 +7,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use cylrun::graph::Graph;
+use cylrun::graph::{Graph, Objective};
 use cylrun::mission::{Mission, load_mission};
 use cylrun::pipeline::solve_target;
 use cylrun::refine::{RefineSettings, refine};
@@ -49,7 +49,7 @@ fn benches(c: &mut Criterion) {
 
     let fk = FkCache::new(chain, &q);
     c.bench_function("graph_evaluate", |b| {
-        b.iter(|| black_box(graph.evaluate(black_box(fk.q()), fk.frames())))
+        b.iter(|| black_box(graph.evaluate_against(black_box(fk.q()), fk.frames(), None)))
     });
 
     let settings = SearchSettings::from(&mission.solver);

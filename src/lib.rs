@@ -4,10 +4,12 @@
 //! [`mission`] compiles it against the [`robot`] and [`platform`], [`observe`] is the
 //! observation model of the paper (§III-D, §III-F).
 
+pub mod bench;
 pub mod cli;
 pub mod collision;
 pub mod dispatch;
 pub mod graph;
+pub mod ik;
 pub mod mission;
 pub mod observe;
 pub mod pipeline;

@@ -2,6 +2,7 @@
 //! [`main`]; every command returns an [`Exit`] code.
 
 mod agent;
+mod bench;
 mod dispatch;
 mod run;
 mod schema;
@@ -94,6 +95,23 @@ pub enum Command {
         #[arg(long)]
         check: bool,
     },
+    /// Compare viewpoint strategies on target configurations (the paper's Table I).
+    Bench {
+        /// A mission with a `bench` section (e.g. specs/bench_paper.yaml).
+        spec: PathBuf,
+        /// Configurations from a JSON or YAML file instead of the generator.
+        #[arg(long)]
+        targets: Option<PathBuf>,
+        /// Strategies to run, comma-separated (default: all).
+        #[arg(long, value_delimiter = ',')]
+        strategies: Vec<crate::bench::Strategy>,
+        /// Output folder (default `reports/<mission>/`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: the machine's cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Serve one platform over Zenoh: check and execute plans on the simulated arm.
     Agent(agent::AgentArgs),
     /// Derive a robot's self-collision matrix by sampling (like MoveIt's setup assistant).
@@ -154,6 +172,16 @@ pub fn main() -> Exit {
             },
         ),
         (Some(Command::Agent(args)), _) => agent::run(&args),
+        (
+            Some(Command::Bench {
+                spec,
+                targets,
+                strategies,
+                out,
+                jobs,
+            }),
+            _,
+        ) => bench::run(&spec, targets.as_deref(), &strategies, out.as_deref(), jobs),
         (None, None) => {
             eprintln!(
                 "cylrun: give a mission to run, e.g. `cylrun specs/astm_bottom.yaml`, or see `cylrun --help`"

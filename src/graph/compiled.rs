@@ -8,6 +8,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use super::cost::Cost;
+use super::objective::Objective;
 use crate::collision::CollisionWorld;
 use crate::observe::{Constraints, Target, gaze_error_of, optical_axis};
 use crate::robot::{Chain, Iso};
@@ -77,13 +78,45 @@ impl std::ops::Sub for JointTerms {
     }
 }
 
-/// The camera's centre and unit optical axis in the base frame: all the observation terms need.
+/// The camera's centre, unit optical axis and image x axis in the base frame: what the
+/// observation terms (and a full-pose objective) need.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct View {
     /// p_c.
     pub position: Vector3<f64>,
     /// z_c.
     pub axis: Vector3<f64>,
+    /// x_c (image right).
+    pub right: Vector3<f64>,
+}
+
+impl View {
+    /// The view of a camera pose.
+    pub fn of(camera: &Iso) -> Self {
+        Self {
+            position: camera.translation.vector,
+            axis: optical_axis(camera),
+            right: camera.rotation.matrix().column(0).into_owned(),
+        }
+    }
+}
+
+impl Terms {
+    /// Terms of a state that could not be evaluated.
+    pub fn unknown() -> Self {
+        Self {
+            axis_error: f64::NAN,
+            lateral_error: f64::NAN,
+            axial_distance: f64::NAN,
+            gaze_error: f64::NAN,
+            bound: f64::NAN,
+            motion: f64::NAN,
+            wrist: f64::NAN,
+            limit: f64::NAN,
+            clearance: None,
+            bottom_depth: None,
+        }
+    }
 }
 
 /// A scene-clearance requirement at the goal state.
@@ -232,55 +265,10 @@ impl Graph {
         &self.q_ref
     }
 
-    /// Evaluates every term and both costs at `q` (with chain frames `frames` from FK).
-    /// Allocates nothing.
-    #[inline]
-    pub fn evaluate(&self, q: &[f64], frames: &[Iso]) -> (Cost, Terms) {
-        self.evaluate_against(q, frames, None)
-            .unwrap_or((Cost::new(f64::INFINITY, f64::INFINITY), self.empty_terms()))
-    }
-
-    /// Like [`Graph::evaluate`], but returns `None` as soon as the state cannot beat
-    /// `incumbent` lexicographically (its hard cost is already larger), skipping the quality
-    /// terms: the inner loop of the search spends most trials on such states.
-    #[inline]
-    pub fn evaluate_against(
-        &self,
-        q: &[f64],
-        frames: &[Iso],
-        incumbent: Option<&Cost>,
-    ) -> Option<(Cost, Terms)> {
-        let camera = self.camera(frames);
-        let view = View {
-            position: camera.translation.vector,
-            axis: optical_axis(&camera),
-        };
-        self.evaluate_view(q, &view, Some(frames), incumbent)
-    }
-
-    /// Whether evaluation needs every chain frame (a clearance term) rather than the camera
-    /// view alone.
-    pub fn needs_frames(&self) -> bool {
-        self.clearance.is_some()
-    }
-
-    /// The core of evaluation from the camera view; `frames` are needed only when
-    /// [`Graph::needs_frames`] (without them the clearance term counts as unmet).
-    #[inline]
-    pub fn evaluate_view(
-        &self,
-        q: &[f64],
-        view: &View,
-        frames: Option<&[Iso]>,
-        incumbent: Option<&Cost>,
-    ) -> Option<(Cost, Terms)> {
-        self.evaluate_parts(view, self.joint_sums(q), frames, incumbent)
-    }
-
     /// The per-joint terms (E_bound, E_motion, E_wrist and E_limit contributions) of joint `i`
     /// at value `v`: a coordinate move changes only its own joint's share.
     #[inline]
-    pub fn joint_terms(&self, i: usize, v: f64) -> JointTerms {
+    fn joint_share(&self, i: usize, v: f64) -> JointTerms {
         let inv = self.inv_range[i];
         let below = pos(self.lower[i] - v) * inv;
         let above = pos(v - self.upper[i]) * inv;
@@ -296,19 +284,9 @@ impl Graph {
         }
     }
 
-    /// The per-joint terms summed over the chain.
-    #[inline]
-    pub fn joint_sums(&self, q: &[f64]) -> JointTerms {
-        q.iter()
-            .enumerate()
-            .fold(JointTerms::default(), |acc, (i, &v)| {
-                acc + self.joint_terms(i, v)
-            })
-    }
-
     /// Evaluation from the camera view and the summed per-joint terms.
     #[inline]
-    pub fn evaluate_parts(
+    fn evaluate_view(
         &self,
         view: &View,
         joints: JointTerms,
@@ -412,27 +390,6 @@ impl Graph {
         Some((Cost::new(hard, quality), terms))
     }
 
-    fn empty_terms(&self) -> Terms {
-        Terms {
-            axis_error: f64::NAN,
-            lateral_error: f64::NAN,
-            axial_distance: f64::NAN,
-            gaze_error: f64::NAN,
-            bound: f64::NAN,
-            motion: f64::NAN,
-            wrist: f64::NAN,
-            limit: f64::NAN,
-            clearance: None,
-            bottom_depth: None,
-        }
-    }
-
-    /// Evaluates a single state, computing its FK (outside the inner loop: allocates).
-    pub fn evaluate_state(&self, chain: &Chain, q: &[f64]) -> (Cost, Terms) {
-        let cache = crate::robot::FkCache::new(chain, q);
-        self.evaluate(q, cache.frames())
-    }
-
     /// The smallest normalized slack of the observation constraints at `terms` (see
     /// [`Constraints::slacks`]): 1 at the centre of `C_obs`, 0 on its boundary. This is what
     /// execution error eats into; joint limits stay hard boxes.
@@ -458,19 +415,53 @@ impl Graph {
         &self.wrist
     }
 
-    /// The camera in the last joint's child frame.
-    pub fn last_from_camera(&self) -> &Iso {
-        &self.last_from_camera
-    }
-
     /// The gaze proxy point p_proxy.
     pub fn proxy(&self) -> &Vector3<f64> {
         &self.proxy
     }
 
+    /// Joint ranges.
+    pub fn range(&self) -> &[f64] {
+        &self.range
+    }
+
     /// The clearance term, if the mission added one.
     pub fn clearance_term(&self) -> Option<&ClearanceTerm> {
         self.clearance.as_ref()
+    }
+}
+
+impl Objective for Graph {
+    fn last_from_camera(&self) -> &Iso {
+        &self.last_from_camera
+    }
+
+    fn needs_frames(&self) -> bool {
+        self.clearance.is_some()
+    }
+
+    #[inline]
+    fn joint_terms(&self, i: usize, v: f64) -> JointTerms {
+        self.joint_share(i, v)
+    }
+
+    #[inline]
+    fn evaluate_parts(
+        &self,
+        view: &View,
+        joints: JointTerms,
+        frames: Option<&[Iso]>,
+        incumbent: Option<&Cost>,
+    ) -> Option<(Cost, Terms)> {
+        self.evaluate_view(view, joints, frames, incumbent)
+    }
+
+    fn violated(&self, terms: &Terms) -> Vec<String> {
+        self.violated_terms(terms)
+    }
+
+    fn ranges(&self) -> &[f64] {
+        &self.range
     }
 }
 

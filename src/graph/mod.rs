@@ -12,8 +12,10 @@
 
 mod compiled;
 mod cost;
+mod objective;
 mod table;
 
 pub use compiled::{ClearanceTerm, Graph, GraphInput, JointTerms, Terms, View, wrap};
 pub use cost::Cost;
+pub use objective::Objective;
 pub use table::{Priority, TermValue};

@@ -141,7 +141,7 @@ impl Graph {
     }
 
     /// Names of the hard terms violated at `terms`.
-    pub fn violated(&self, terms: &Terms) -> Vec<String> {
+    pub fn violated_terms(&self, terms: &Terms) -> Vec<String> {
         self.table(terms)
             .into_iter()
             .filter(|r| r.priority == Priority::Hard && r.cost > 0.0)

@@ -78,7 +78,7 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
     );
     platform.scene.extend(fixture);
 
-    if spec.targets.is_empty() {
+    if spec.targets.is_empty() && spec.bench.is_none() {
         check.error(
             ErrorKind::OutOfRange,
             "/targets",
@@ -239,12 +239,14 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
         robot: robot.model,
         platform,
         targets,
+        defaults,
         solver: spec.solver.clone(),
         wrist_joints,
         seed_around,
         planner: spec.planner.clone(),
         execution: spec.execution.clone(),
         dispatch,
+        bench: spec.bench.clone(),
     })
 }
 
@@ -549,6 +551,69 @@ fn settings(check: &mut Checker<'_>, spec: &MissionSpec) {
         e.realtime_factor,
         "the realtime factor",
     );
+
+    if let Some(b) = &spec.bench {
+        check.positive(
+            "/bench/configurations",
+            f64::from(b.configurations),
+            "the number of configurations",
+        );
+        let lo = check.positive("/bench/depth_min", b.depth_min.si(), "the smallest depth");
+        if lo && b.depth_max.si() < b.depth_min.si() {
+            check.error(
+                ErrorKind::OutOfRange,
+                "/bench/depth_max",
+                "depth_max is below depth_min",
+                "depth_min ≤ depth_max",
+            );
+        }
+        if !(0.0..std::f64::consts::FRAC_PI_2).contains(&b.tilt_max.si()) {
+            check.error(
+                ErrorKind::OutOfRange,
+                "/bench/tilt_max",
+                "tilt_max is outside [0, π/2)",
+                "an angle below 90°",
+            );
+        }
+        if !(b.image_fraction > 0.0 && b.image_fraction <= 1.0) {
+            check.error(
+                ErrorKind::OutOfRange,
+                "/bench/image_fraction",
+                "image_fraction is outside (0, 1]",
+                "a fraction in (0, 1]",
+            );
+        }
+        let c = &b.cavity;
+        if check.positive(
+            "/bench/cavity/inner_diameter",
+            c.inner_diameter.si(),
+            "the inner diameter",
+        ) && check.positive(
+            "/bench/cavity/outer_diameter",
+            c.outer_diameter.si(),
+            "the outer diameter",
+        ) && c.inner_diameter.si() >= c.outer_diameter.si()
+        {
+            check.error(
+                ErrorKind::DiameterOrder,
+                "/bench/cavity/inner_diameter",
+                "the inner diameter is not smaller than the outer one",
+                "inner < outer",
+            );
+        }
+        check.positive("/bench/cavity/length", c.length.si(), "the cavity length");
+        check.positive(
+            "/bench/view_samples",
+            f64::from(b.view_samples),
+            "view_samples",
+        );
+        check.positive(
+            "/bench/ik_time_budget_s",
+            b.ik_time_budget_s,
+            "the IK time budget",
+        );
+        check.positive("/bench/ik_tolerance", b.ik_tolerance, "the IK tolerance");
+    }
 
     let d = &spec.dispatch;
     check.positive(

@@ -7,7 +7,7 @@ use nalgebra::{Unit, Vector3};
 use crate::observe::{Constraints, Target};
 use crate::platform::Platform;
 use crate::robot::RobotModel;
-use crate::spec::{DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec, SourceFile};
+use crate::spec::{BenchSpec, DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec, SourceFile};
 
 /// A mission ready to run.
 #[derive(Clone, Debug)]
@@ -32,6 +32,8 @@ pub struct Mission {
     pub survey: Option<Vec<f64>>,
     /// Targets, in inspection order.
     pub targets: Vec<TargetTask>,
+    /// The mission-wide observation constraints (for targets made at run time).
+    pub defaults: Constraints,
     /// Solver settings, validated.
     pub solver: SolverSpec,
     /// Indices of the joints counted in E_wrist.
@@ -44,6 +46,8 @@ pub struct Mission {
     pub execution: ExecutionSpec,
     /// Dispatch settings, validated.
     pub dispatch: DispatchSpec,
+    /// Benchmark settings, when the spec has them.
+    pub bench: Option<BenchSpec>,
 }
 
 /// The dimensions of a capped tube.

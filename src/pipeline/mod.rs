@@ -5,6 +5,9 @@ mod run;
 mod solve;
 mod world;
 
-pub use run::{Event, RunError, RunOptions, new_run_id, platform_info, run_mission};
+pub use run::{
+    Event, PlanAttempts, RunError, RunOptions, new_run_id, plan_candidates, plan_message,
+    platform_info, run_mission,
+};
 pub use solve::{CandidateReport, RefinementReport, Solution, Solved, solve_target};
 pub use world::{mission_scene, mission_world, tube_obstacle};

@@ -11,6 +11,7 @@ use crate::dispatch::{
     ExecutionStatus, Executor, PROTOCOL_VERSION, Plan, PlatformInfo, now_unix_s,
 };
 use crate::mission::{Mission, TargetSource, TargetTask};
+use crate::observe::Target;
 use crate::plan::{PlanFailure, PlannedPath, PlannerSettings, plan_motion};
 use crate::report::{
     CandidateEntry, CavityReport, MotionReport, Outcome, PlanningRecord, PoseReport,
@@ -236,22 +237,8 @@ fn not_tried() -> PlanningRecord {
 impl Runner<'_> {
     fn plan_message(&mut self, target_id: &str, path: &PlannedPath) -> Plan {
         self.plans += 1;
-        let last = path
-            .trajectory
-            .last()
-            .map(|w| w.joints_rad.clone())
-            .unwrap_or_default();
-        Plan {
-            protocol: PROTOCOL_VERSION,
-            plan_id: format!("{}-{:02}-{target_id}", self.options.run_id, self.plans),
-            mission: self.mission.name.clone(),
-            target_id: target_id.to_owned(),
-            platform: self.mission.platform.name.clone(),
-            joint_names: self.mission.robot.chain.joint_names(),
-            created_unix_s: now_unix_s(),
-            waypoints: path.trajectory.clone(),
-            expected_final_rad: last,
-        }
+        let id = format!("{}-{:02}-{target_id}", self.options.run_id, self.plans);
+        plan_message(self.mission, id, target_id, path)
     }
 
     /// Sends a plan and turns the answer into a motion record, or the dispatch failure.
@@ -373,38 +360,24 @@ impl Runner<'_> {
         (self.options.progress)(Event::Stage("plan"));
         let plan_started = Instant::now();
         let chain = &self.mission.robot.chain;
-        let limits = &self.mission.platform.limits;
-        let mut chosen = None;
-        for (i, refined) in candidates.iter().enumerate() {
+        let goals: Vec<Vec<f64>> = candidates.iter().map(|r| r.candidate.q.clone()).collect();
+        let attempts = plan_candidates(
+            self.mission,
+            &self.world,
+            &self.planner,
+            current,
+            &goals,
+            &graph_target,
+            &task.id,
+        );
+        for ((i, refined), planning) in candidates.iter().enumerate().zip(attempts.records) {
             let entry = solution.report(i + 1, &refined.candidate, refined.refinement.as_ref());
-            if chosen.is_some() {
-                report.candidates.push(CandidateEntry {
-                    candidate: entry,
-                    planning: not_tried(),
-                });
-                continue;
-            }
-            let t = Instant::now();
-            let result = match self.sight_line(&task.id, &refined.candidate.q, &graph_target) {
-                Some(obstacle) => Err(PlanFailure::SightBlocked { obstacle }),
-                None => plan_motion(
-                    chain,
-                    &self.world,
-                    limits,
-                    current,
-                    &refined.candidate.q,
-                    &self.planner,
-                    i as u64 + 1,
-                ),
-            };
             report.candidates.push(CandidateEntry {
                 candidate: entry,
-                planning: record(&result, t.elapsed().as_secs_f64()),
+                planning,
             });
-            if let Ok(path) = result {
-                chosen = Some((i + 1, path));
-            }
         }
+        let chosen = attempts.chosen;
         report.timings_s.plan = plan_started.elapsed().as_secs_f64();
         let Some((rank, path)) = chosen else {
             report.outcome = Outcome::PlanningFailed;
@@ -483,22 +456,6 @@ impl Runner<'_> {
 
     /// The obstacle between the camera at `q` and the target's opening, if any: the central
     /// sight line (a 5 mm capsule, stopping 1 cm short of the opening) must be clear.
-    fn sight_line(
-        &self,
-        target_id: &str,
-        q: &[f64],
-        target: &crate::observe::Target,
-    ) -> Option<String> {
-        let camera = crate::observe::camera_fk(
-            &self.mission.robot.chain,
-            q,
-            &self.mission.robot.tip_from_camera,
-        );
-        let end = target.opening - target.axis.into_inner() * 0.01;
-        self.world
-            .sight_blocked(&camera.translation.vector, &end, 0.005, target_id)
-    }
-
     fn write(&mut self, complete: bool) -> Result<(), RunError> {
         let r = &mut self.report;
         r.complete = complete;
@@ -518,6 +475,87 @@ impl Runner<'_> {
         r.summary.wall_s = self.started.elapsed().as_secs_f64();
         write_report(self.options.out_dir, &self.report)
             .map_err(|e| RunError::Report(e.to_string()))
+    }
+}
+
+/// The obstacle between the camera at `q` and the target's opening, if any: the central sight
+/// line (a 5 mm capsule, stopping 1 cm short of the opening) must be clear.
+fn sight_line(
+    mission: &Mission,
+    world: &CollisionWorld,
+    target_id: &str,
+    q: &[f64],
+    target: &Target,
+) -> Option<String> {
+    let camera = crate::observe::camera_fk(&mission.robot.chain, q, &mission.robot.tip_from_camera);
+    let end = target.opening - target.axis.into_inner() * 0.01;
+    world.sight_blocked(&camera.translation.vector, &end, 0.005, target_id)
+}
+
+/// What planning made of a ranked list of goals.
+pub struct PlanAttempts {
+    /// One record per goal, in rank order (`not_tried` after the first that planned).
+    pub records: Vec<PlanningRecord>,
+    /// The first goal that planned: its 1-based rank and the path.
+    pub chosen: Option<(usize, PlannedPath)>,
+}
+
+/// Tries `goals` in rank order from `current`: a goal whose sight line to the opening is
+/// blocked, or that is in collision, or that has no path within budget, is recorded with its
+/// reason and the next is tried.
+pub fn plan_candidates(
+    mission: &Mission,
+    world: &CollisionWorld,
+    planner: &PlannerSettings,
+    current: &[f64],
+    goals: &[Vec<f64>],
+    target: &Target,
+    target_id: &str,
+) -> PlanAttempts {
+    let chain = &mission.robot.chain;
+    let limits = &mission.platform.limits;
+    let mut records = Vec::with_capacity(goals.len());
+    let mut chosen = None;
+    for (i, goal) in goals.iter().enumerate() {
+        if chosen.is_some() {
+            records.push(not_tried());
+            continue;
+        }
+        let t = Instant::now();
+        let result = match sight_line(mission, world, target_id, goal, target) {
+            Some(obstacle) => Err(PlanFailure::SightBlocked { obstacle }),
+            None => plan_motion(chain, world, limits, current, goal, planner, i as u64 + 1),
+        };
+        records.push(record(&result, t.elapsed().as_secs_f64()));
+        if let Ok(path) = result {
+            chosen = Some((i + 1, path));
+        }
+    }
+    PlanAttempts { records, chosen }
+}
+
+/// A plan message for a timed path.
+pub fn plan_message(
+    mission: &Mission,
+    plan_id: String,
+    target_id: &str,
+    path: &PlannedPath,
+) -> Plan {
+    let last = path
+        .trajectory
+        .last()
+        .map(|w| w.joints_rad.clone())
+        .unwrap_or_default();
+    Plan {
+        protocol: PROTOCOL_VERSION,
+        plan_id,
+        mission: mission.name.clone(),
+        target_id: target_id.to_owned(),
+        platform: mission.platform.name.clone(),
+        joint_names: mission.robot.chain.joint_names(),
+        created_unix_s: now_unix_s(),
+        waypoints: path.trajectory.clone(),
+        expected_final_rad: last,
     }
 }
 

@@ -51,9 +51,9 @@ pub fn solve_target(
 ) -> Solution {
     let chain = &mission.robot.chain;
     let graph = Graph::for_task(mission, task, target, q_current, world);
+    let started = Instant::now();
     let mut centers = vec![q_current.to_vec()];
     centers.extend(mission.seed_around.iter().cloned());
-    let started = Instant::now();
     let result = search(
         &graph,
         chain,

@@ -18,7 +18,7 @@ use serde::Serialize;
 
 pub use socp::{StepStatus, step};
 
-use crate::graph::{Cost, Graph, Terms};
+use crate::graph::{Cost, Graph, Objective, Terms};
 use crate::robot::Chain;
 use crate::search::{Candidate, normalized_distance};
 use crate::spec::{RefineMode, RefineSpec};

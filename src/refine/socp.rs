@@ -153,6 +153,8 @@ impl Problem {
             .tol_gap_abs(1e-7)
             .tol_gap_rel(1e-7)
             .tol_feas(1e-7)
+            .iterative_refinement_enable(false)
+            .equilibrate_enable(false)
             .build()
         else {
             return (StepStatus::SetupFailed, vec![0.0; n]);

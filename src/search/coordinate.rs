@@ -6,7 +6,7 @@
 
 use super::SearchSettings;
 use super::sweep::CameraSweep;
-use crate::graph::{Cost, Graph, Terms};
+use crate::graph::{Cost, Objective, Terms};
 use crate::robot::{Chain, FkCache};
 
 /// The end state of one seed with its counters.
@@ -30,11 +30,11 @@ pub trait Trial {
     /// Current joint values (during a trial: with the trial value).
     fn q(&self) -> &[f64];
     /// Called before each sweep over the joints.
-    fn begin_sweep(&mut self, graph: &Graph);
+    fn begin_sweep<O: Objective>(&mut self, objective: &O);
     /// Evaluates joint `i` at `value = q_i ± step`; `None` when it cannot beat `incumbent`.
-    fn evaluate(
+    fn evaluate<O: Objective>(
         &mut self,
-        graph: &Graph,
+        objective: &O,
         i: usize,
         value: f64,
         step: f64,
@@ -58,17 +58,17 @@ impl Trial for FramesTrial<'_> {
     fn q(&self) -> &[f64] {
         self.fk.q()
     }
-    fn begin_sweep(&mut self, _graph: &Graph) {}
-    fn evaluate(
+    fn begin_sweep<O: Objective>(&mut self, _objective: &O) {}
+    fn evaluate<O: Objective>(
         &mut self,
-        graph: &Graph,
+        objective: &O,
         i: usize,
         value: f64,
         _step: f64,
         incumbent: &Cost,
     ) -> Option<(Cost, Terms)> {
         let (q, frames) = self.fk.try_joint(self.chain, i, value);
-        graph.evaluate_against(q, frames, Some(incumbent))
+        objective.evaluate_against(q, frames, Some(incumbent))
     }
     fn accept(&mut self) {
         self.fk.accept();
@@ -80,8 +80,8 @@ impl Trial for FramesTrial<'_> {
 }
 
 /// Runs the coordinate search from `start`. Allocates once per seed, never per evaluation.
-pub fn coordinate_search(
-    graph: &Graph,
+pub fn coordinate_search<O: Objective>(
+    graph: &O,
     chain: &Chain,
     start: &[f64],
     s: &SearchSettings,
@@ -104,8 +104,8 @@ pub fn coordinate_search(
     }
 }
 
-fn run(
-    graph: &Graph,
+fn run<O: Objective>(
+    graph: &O,
     chain: &Chain,
     mut state: impl Trial,
     mut cost: Cost,

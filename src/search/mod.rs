@@ -21,7 +21,7 @@ use serde::Serialize;
 pub use coordinate::{SeedRun, Trial, coordinate_search};
 pub use select::{distinct, normalized_distance};
 
-use crate::graph::{Cost, Graph, Terms};
+use crate::graph::{Cost, Objective, Terms};
 
 use crate::robot::Chain;
 use crate::spec::SolverSpec;
@@ -45,6 +45,8 @@ pub struct SearchSettings {
     pub distinct_min: f64,
     /// RNG seed.
     pub rng_seed: u64,
+    /// Extra seeds drawn uniformly over the whole joint range, after the local ones.
+    pub global_seeds: usize,
 }
 
 impl Default for SearchSettings {
@@ -64,6 +66,7 @@ impl From<&SolverSpec> for SearchSettings {
             candidates: s.candidates as usize,
             distinct_min: s.distinct_min,
             rng_seed: s.rng_seed,
+            global_seeds: s.global_seeds as usize,
         }
     }
 }
@@ -120,15 +123,20 @@ pub struct SearchResult {
 }
 
 /// The seeds, split evenly between the centres (the first is q0): each centre itself, then
-/// uniform draws within `seed_radius` of it, clamped to the limits.
+/// uniform draws within `seed_radius` of it, clamped to the limits; then `global_seeds` drawn
+/// uniformly over the whole joint range.
 pub fn seeds(chain: &Chain, centers: &[Vec<f64>], settings: &SearchSettings) -> Vec<Vec<f64>> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(settings.rng_seed);
     let r = settings.seed_radius;
     let count = centers.len().max(1);
-    (0..settings.seeds)
+    (0..settings.seeds + settings.global_seeds)
         .map(|k| {
             let mut q = centers.get(k % count).cloned().unwrap_or_default();
-            if k >= count && r > 0.0 {
+            if k >= settings.seeds {
+                for (v, j) in q.iter_mut().zip(&chain.joints) {
+                    *v = rng.random_range(j.lower..=j.upper);
+                }
+            } else if k >= count && r > 0.0 {
                 for v in &mut q {
                     *v += rng.random_range(-r..=r);
                 }
@@ -140,8 +148,8 @@ pub fn seeds(chain: &Chain, centers: &[Vec<f64>], settings: &SearchSettings) -> 
 }
 
 /// Runs the multistart search from seeds around `centers` (the first is the current state).
-pub fn search(
-    graph: &Graph,
+pub fn search<O: Objective>(
+    graph: &O,
     chain: &Chain,
     centers: &[Vec<f64>],
     settings: &SearchSettings,
@@ -185,7 +193,7 @@ pub fn search(
         },
         // Zero seeds (a spec validation prevents it): report the centre itself.
         None => {
-            let center = graph.q_ref().to_vec();
+            let center = centers.first().cloned().unwrap_or_default();
             let (cost, terms) = graph.evaluate_state(chain, &center);
             SearchOutcome::NoFeasibleView {
                 violated: graph.violated(&terms),

@@ -5,7 +5,7 @@
 //! joint ranges: seeds that converge to the same local optimum differ by far less).
 
 use super::{Candidate, SearchSettings};
-use crate::graph::Graph;
+use crate::graph::Objective;
 
 /// `sqrt(Σ ((a_i − b_i) / r_i)²)`.
 pub fn normalized_distance(a: &[f64], b: &[f64], range: &[f64]) -> f64 {
@@ -19,12 +19,12 @@ pub fn normalized_distance(a: &[f64], b: &[f64], range: &[f64]) -> f64 {
 
 /// Greedy selection from candidates sorted best first: keep one when it is distinct from all
 /// kept so far, up to `settings.candidates`.
-pub fn distinct(
+pub fn distinct<O: Objective>(
     sorted: Vec<Candidate>,
-    graph: &Graph,
+    objective: &O,
     settings: &SearchSettings,
 ) -> Vec<Candidate> {
-    let (_, _, range) = graph.limits();
+    let range = objective.ranges();
     let mut kept: Vec<Candidate> = Vec::new();
     for c in sorted {
         if kept.len() >= settings.candidates {

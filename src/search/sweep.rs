@@ -11,7 +11,7 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use super::coordinate::Trial;
-use crate::graph::{Cost, Graph, JointTerms, Terms, View};
+use crate::graph::{Cost, JointTerms, Objective, Terms, View};
 use crate::robot::{Chain, Iso, Joint};
 
 /// `Rot(axis, θ) x` from `sin θ`, `cos θ` (Rodrigues; two multiplications for a z axis).
@@ -93,7 +93,7 @@ impl Trial for CameraSweep<'_> {
         &self.q
     }
 
-    fn begin_sweep(&mut self, graph: &Graph) {
+    fn begin_sweep<O: Objective>(&mut self, graph: &O) {
         let n = self.q.len();
         // Exact per-joint sums once per sweep; trials update them by one joint.
         for k in 0..n {
@@ -122,9 +122,9 @@ impl Trial for CameraSweep<'_> {
     }
 
     #[inline]
-    fn evaluate(
+    fn evaluate<O: Objective>(
         &mut self,
-        graph: &Graph,
+        graph: &O,
         i: usize,
         value: f64,
         step: f64,
@@ -145,12 +145,22 @@ impl Trial for CameraSweep<'_> {
         let position =
             a.rotation * rotate(joint, s, c, &b.translation.vector) + a.translation.vector;
         let axis = a.rotation * rotate(joint, s, c, &b.rotation.matrix().column(2).into_owned());
+        let right = a.rotation * rotate(joint, s, c, &b.rotation.matrix().column(0).into_owned());
         self.trial = (i, value, s, c);
         self.saved = self.q[i];
         self.q[i] = value;
         self.trial_terms = graph.joint_terms(i, value);
         let joints = self.joint_total - self.joint_terms[i] + self.trial_terms;
-        graph.evaluate_parts(&View { position, axis }, joints, None, Some(incumbent))
+        graph.evaluate_parts(
+            &View {
+                position,
+                axis,
+                right,
+            },
+            joints,
+            None,
+            Some(incumbent),
+        )
     }
 
     #[inline]

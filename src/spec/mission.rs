@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::common::{ObstacleSpec, PostureRef, RobotSpec};
 use super::platform::PlatformSpec;
-use super::settings::{DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec};
+use super::settings::{BenchSpec, DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec};
 use super::units::{Angle, Length};
 
 /// A mission: inspect the bottom of one or more cylindrical cavities with an eye-in-hand camera.
@@ -35,6 +35,7 @@ pub struct MissionSpec {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub scene: Vec<ObstacleSpec>,
     /// The cavities to inspect, in order; the end state of one is the start state of the next.
+    #[serde(default)]
     pub targets: Vec<TargetSpec>,
     /// Viewpoint search and refinement settings.
     #[serde(default)]
@@ -48,6 +49,9 @@ pub struct MissionSpec {
     /// How plans reach the platform.
     #[serde(default)]
     pub dispatch: DispatchSpec,
+    /// Settings of `cylrun bench` (a benchmark spec may have no targets: it generates them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bench: Option<BenchSpec>,
 }
 
 /// Where the platform comes from.

@@ -29,8 +29,8 @@ pub use schema::{
     schema_of,
 };
 pub use settings::{
-    DispatchMode, DispatchSpec, ExecutionSpec, HardWeightsSpec, PlannerSpec, QualityWeightsSpec,
-    RefineMode, RefineSpec, SolverSpec, WeightsSpec,
+    BenchSpec, CavityDims, DispatchMode, DispatchSpec, ExecutionSpec, HardWeightsSpec, PlannerSpec,
+    QualityWeightsSpec, RefineMode, RefineSpec, SolverSpec, WeightsSpec,
 };
 pub use source_map::{Place, SourceMap, escape_segment};
 pub use units::{Angle, Length};

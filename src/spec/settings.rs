@@ -22,6 +22,9 @@ pub struct SolverSpec {
     /// centre itself. Motion economy still counts from the current state.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub seed_around: Vec<PostureRef>,
+    /// Extra seeds drawn uniformly over the whole joint range (0 in the paper): they find views
+    /// that need a large reconfiguration from q0.
+    pub global_seeds: u32,
     /// Largest number of coordinate updates (one joint tried at `q ± Δ e_i`) per seed.
     pub max_updates: u32,
     /// Initial step Δ.
@@ -50,6 +53,7 @@ impl Default for SolverSpec {
             seeds: 48,
             seed_radius: Angle(0.35),
             seed_around: Vec::new(),
+            global_seeds: 0,
             max_updates: 300,
             step_initial: Angle(0.14),
             step_min: Angle(5e-4),
@@ -238,6 +242,77 @@ impl Default for ExecutionSpec {
             bias: vec![Angle(0.0)],
             rng_seed: 1,
             realtime_factor: 0.0,
+        }
+    }
+}
+
+/// The viewpoint-strategy benchmark (`cylrun bench`, the paper's Table I).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct BenchSpec {
+    /// Target configurations to generate.
+    pub configurations: u32,
+    /// Seed of the configuration generator (trials derive their seeds from it).
+    pub seed: u64,
+    /// Depth of the opening along the optical axis of the camera at q0.
+    pub depth_min: Length,
+    /// Largest depth.
+    pub depth_max: Length,
+    /// Largest tilt of the inward axis from the viewing ray (uniform in angle, uniform azimuth).
+    pub tilt_max: Angle,
+    /// The opening projects uniformly into the central part of the image, this fraction of its
+    /// width and height.
+    pub image_fraction: f64,
+    /// The cavity of every configuration.
+    pub cavity: CavityDims,
+    /// Views sampled per configuration by View Sampling + IK.
+    pub view_samples: u32,
+    /// Pose IK: random restarts at most.
+    pub ik_restarts: u32,
+    /// Pose IK: wall-clock budget per pose, s (a safety net; restarts are the reproducible limit).
+    pub ik_time_budget_s: f64,
+    /// Pose IK: position tolerance, m (the rotation tolerance is this in rad per metre).
+    pub ik_tolerance: f64,
+    /// Seeds of the feasibility oracle (drawn over the whole joint range).
+    pub oracle_seeds: u32,
+    /// Global seeds of the `cylrun` row: the proposed method with refinement and this many
+    /// extra seeds over the whole joint range.
+    pub cylrun_global_seeds: u32,
+}
+
+/// A cavity's dimensions (inner and outer diameter, length).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CavityDims {
+    /// Inner diameter.
+    pub inner_diameter: Length,
+    /// Outer diameter.
+    pub outer_diameter: Length,
+    /// Depth.
+    pub length: Length,
+}
+
+impl Default for BenchSpec {
+    /// The paper's protocol (§IV-A, §IV-B).
+    fn default() -> Self {
+        Self {
+            configurations: 100,
+            seed: 1,
+            depth_min: Length(0.40),
+            depth_max: Length(0.70),
+            tilt_max: Angle(50f64.to_radians()),
+            image_fraction: 0.5,
+            cavity: CavityDims {
+                inner_diameter: Length(0.05),
+                outer_diameter: Length(0.06),
+                length: Length(0.055),
+            },
+            view_samples: 24,
+            ik_restarts: 500,
+            ik_time_budget_s: 0.005,
+            ik_tolerance: 1e-5,
+            oracle_seeds: 512,
+            cylrun_global_seeds: 8,
         }
     }
 }

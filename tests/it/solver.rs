@@ -1,6 +1,6 @@
 //! The viewpoint stage: feasibility-first search and Clarabel refinement on real missions.
 
-use cylrun::graph::Graph;
+use cylrun::graph::{Graph, Objective};
 use cylrun::mission::{Mission, load_mission};
 use cylrun::observe::{Target, camera_fk, observation_geometry};
 use cylrun::refine::{RefineSettings, refine};

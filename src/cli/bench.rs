@@ -1,0 +1,94 @@
+//! `cylrun bench`: the viewpoint strategies of the paper's Table I on generated (or given)
+//! target configurations.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::validate::print_errors;
+use super::{Exit, MessageFormat};
+use crate::bench::output::{BenchOutput, markdown, write_all};
+use crate::bench::{Strategy, run_bench};
+use crate::mission::load_mission;
+
+/// Runs the benchmark of `spec`.
+pub fn run(
+    spec: &Path,
+    targets: Option<&Path>,
+    strategies: &[Strategy],
+    out: Option<&Path>,
+    jobs: Option<usize>,
+) -> Exit {
+    let mission = match load_mission(spec) {
+        Ok(m) => m,
+        Err(errors) => {
+            print_errors(&errors, MessageFormat::Human);
+            return Exit::InvalidInput;
+        }
+    };
+    let strategies = if strategies.is_empty() {
+        Strategy::ALL.to_vec()
+    } else {
+        strategies.to_vec()
+    };
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let configurations = mission.bench.as_ref().map_or(100, |b| b.configurations) as u64;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = ProgressBar::new(configurations * strategies.len() as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} trials · {elapsed} · eta {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let tick = || {
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
+    };
+    let run = match run_bench(&mission, targets, &strategies, jobs, &tick) {
+        Ok(run) => run,
+        Err(message) => {
+            eprintln!("cylrun: {message}");
+            return Exit::InvalidInput;
+        }
+    };
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let n = run.configurations.len();
+    let text = markdown(&run.rows, &run.records, n);
+    print!("{text}");
+    let dir: PathBuf = out.map_or_else(
+        || Path::new("reports").join(&mission.name),
+        Path::to_path_buf,
+    );
+    let output = BenchOutput {
+        cylrun_version: env!("CARGO_PKG_VERSION"),
+        spec: spec.display().to_string(),
+        spec_sha256: mission.spec_sha256.clone(),
+        configurations_from: targets.map_or("generated".to_owned(), |p| p.display().to_string()),
+        q0: &run.q0,
+        configurations: n,
+        jobs,
+        wall_s: run.wall_s,
+        rows: &run.rows,
+        trials: &run.records,
+    };
+    match write_all(&dir, &output, &text) {
+        Ok(()) => {
+            println!(
+                "\n{n} configurations × {} strategies in {:.1} s on {jobs} threads; files: {}/bench.{{md,json,csv,html}}",
+                strategies.len(),
+                run.wall_s,
+                dir.display()
+            );
+            Exit::Success
+        }
+        Err(e) => {
+            eprintln!("cylrun: cannot write {}: {e}", dir.display());
+            Exit::Internal
+        }
+    }
+}
