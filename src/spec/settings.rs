@@ -196,7 +196,8 @@ pub struct PlannerSpec {
     pub step: Angle,
     /// Largest number of RRT-Connect iterations per candidate.
     pub max_iterations: u32,
-    /// Wall-clock budget per candidate, in seconds.
+    /// Wall-clock budget per candidate, in seconds: a safety net (the iteration budget is the
+    /// reproducible limit; a plan that hits this is reported as a timeout).
     pub time_budget_s: f64,
     /// Shortcut attempts when smoothing a path.
     pub shortcut_attempts: u32,
@@ -213,7 +214,7 @@ impl Default for PlannerSpec {
             resolution: Length(0.005),
             step: Angle(0.3),
             max_iterations: 4000,
-            time_budget_s: 2.0,
+            time_budget_s: 10.0,
             shortcut_attempts: 100,
             rng_seed: 1,
             sample_period_s: 0.05,

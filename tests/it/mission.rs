@@ -288,7 +288,12 @@ fn planned_paths_are_collision_free_at_ten_times_finer_resolution() {
     let m = mission("specs/astm_bottom.yaml");
     let scene = mission_scene(&m);
     let world = mission_world(&m, &scene).expect("world");
-    let settings = PlannerSettings::from(&m.planner);
+    // Iterations are the reproducible budget; a debug build on a busy machine must not hit the
+    // wall-clock safety net.
+    let settings = PlannerSettings {
+        time_budget_s: 120.0,
+        ..PlannerSettings::from(&m.planner)
+    };
     // From the rest posture to a view of pipe 4, with a pillar on the straight joint-space path.
     let task = &m.targets[3];
     let survey = m.survey.clone().expect("survey");
