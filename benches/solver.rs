@@ -31,9 +31,35 @@ fn setup() -> (Mission, Graph, Vec<f64>) {
     (mission, graph, center)
 }
 
+/// Pose IK on 1000 random reachable link6 poses (TRAC-IK's protocol: 5 ms, 1e-5), from the
+/// `observe` posture; printed, since a solve rate is not a time.
+fn ik_calibration(chain: &cylrun::robot::Chain) {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(1);
+    let settings = cylrun::ik::IkSettings::default();
+    let seed = [0.0, 1.2, -1.0, 0.0, 0.55, 0.0];
+    let mut times = Vec::new();
+    let mut solved = 0;
+    for _ in 0..1000 {
+        let q: Vec<f64> = chain.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
+        let goal = cylrun::robot::fk_tip(chain, &q);
+        let started = std::time::Instant::now();
+        let r = cylrun::ik::solve_pose(chain, &Iso::identity(), &goal, &seed, &settings, &mut rng);
+        times.push(started.elapsed().as_secs_f64() * 1e3);
+        solved += usize::from(r.converged);
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "ik: solved {solved}/1000 random reachable link6 poses, mean {:.3} ms, median {:.3} ms",
+        times.iter().sum::<f64>() / 1000.0,
+        times[500]
+    );
+}
+
 fn benches(c: &mut Criterion) {
     let (mission, graph, center) = setup();
     let chain = &mission.robot.chain;
+    ik_calibration(chain);
     let q = center.clone();
 
     let mut frames = vec![Iso::identity(); chain.dof() + 1];
