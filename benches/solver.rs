@@ -17,7 +17,7 @@ use nalgebra::Vector6;
 
 /// The ASTM mission's third pipe (facing the robot) from the survey posture.
 fn setup() -> (Mission, Graph, Vec<f64>) {
-    let mission = match load_mission(Path::new("specs/astm_bottom.yaml")) {
+    let mission = match load_mission(Path::new("specs/astm_bottom_given.yaml")) {
         Ok(m) => m,
         Err(e) => panic!("spec: {e:?}"),
     };
@@ -41,7 +41,11 @@ fn ik_calibration(chain: &cylrun::robot::Chain) {
     let mut times = Vec::new();
     let mut solved = 0;
     for _ in 0..1000 {
-        let q: Vec<f64> = chain.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
+        let q: Vec<f64> = chain
+            .joints
+            .iter()
+            .map(|j| rng.random_range(j.lower..=j.upper))
+            .collect();
         let goal = cylrun::robot::fk_tip(chain, &q);
         let started = std::time::Instant::now();
         let r = cylrun::ik::solve_pose(chain, &Iso::identity(), &goal, &seed, &settings, &mut rng);

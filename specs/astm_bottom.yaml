@@ -10,8 +10,14 @@ platform: tabletop
 
 robot:
   start: stowed
-# Triggered once: the arm unfolds to a survey posture facing the rail, then visits each pipe.
-survey: survey
+
+# Each pipe is perceived (§III-C): the arm unfolds to the survey posture and captures one image
+# of the rail; every pipe is found in it (the simulated platform renders the scene, and its
+# segmenter gives each pipe's body and rim masks). At each pipe's first view the camera looks
+# again from close (`second_look`, on by default) and the arm moves again if the closer
+# estimate needs it. `truth` is the simulation's: where the pipes really are. The camera
+# renders it and the report verifies every view against it, so perception error shows in the
+# outcome. specs/astm_bottom_given.yaml is the same fixture with the poses given.
 
 # The paper's thresholds (§IV-A); every target may override any of them.
 observation:
@@ -35,27 +41,26 @@ scene:
 targets:
   - id: pipe_1                  # faces the robot's base, yawed 22°
     cavity: &astm { inner_diameter: 50 mm, outer_diameter: 60 mm, length: 55 mm }
-    source:
-      pose: { frame: world, opening: [0.5489, -0.2196, 0.17], axis: [0.9285, -0.3714, 0.0] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.5489, -0.2196, 0.17], axis: [0.9285, -0.3714, 0.0] }
   - id: pipe_2                  # faces the robot, tilted 20°: the opening looks down
     cavity: *astm
-    source:
-      pose: { frame: world, opening: [0.5483, -0.12, 0.2112], axis: [0.9397, 0.0, 0.342] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.5483, -0.12, 0.2112], axis: [0.9397, 0.0, 0.342] }
   - id: pipe_3                  # faces the robot straight on
     cavity: *astm
-    source:
-      pose: { frame: world, opening: [0.545, 0.0, 0.17], axis: [1.0, 0.0, 0.0] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.545, 0.0, 0.17], axis: [1.0, 0.0, 0.0] }
   - id: pipe_4                  # tilted 50°: the opening looks up toward the robot
     cavity: *astm
-    source:
-      pose: { frame: world, opening: [0.5646, 0.12, 0.1621], axis: [0.6428, 0.0, -0.766] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.5646, 0.12, 0.1621], axis: [0.6428, 0.0, -0.766] }
   - id: pipe_5                  # yawed 22° toward the base, tilted 30°
     cavity: *astm
-    source:
-      pose: { frame: world, opening: [0.5558, 0.2223, 0.2275], axis: [0.8041, 0.3216, -0.5] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.5558, 0.2223, 0.2275], axis: [0.8041, 0.3216, -0.5] }
 
 solver:
   rng_seed: 7
-  # Half the seeds around the survey posture as well: after a failed target the arm may be
-  # left far from the next pipe's views.
-  seed_around: [survey]
+  # Half the seeds around the posture facing the rail as well (the survey posture is far back).
+  seed_around: [observe]

@@ -10,8 +10,11 @@ platform: a2
 
 robot:
   start: stowed
-# Triggered once: the arm unfolds to a survey posture facing the rail, then visits each pipe.
-survey: survey
+# Triggered once: the arm unfolds to the survey posture, captures one image of the rail, finds
+# every pipe in it (the simulated platform renders the scene; its segmenter gives each pipe's
+# body and rim masks), then visits each pipe. `truth` is the simulation's: where the pipes
+# really are. The camera renders it, and the report verifies every view against it, so
+# perception error shows in the outcome.
 
 # The paper's thresholds (§IV-A); every target may override any of them.
 observation:
@@ -38,24 +41,24 @@ scene:
 targets:
   - id: pipe_1                  # faces the robot's base, yawed 22°
     cavity: &astm { inner_diameter: 50 mm, outer_diameter: 60 mm, length: 55 mm }
-    source:
-      pose: { frame: world, opening: [0.4989, -0.2196, 0.6920], axis: [0.9285, -0.3714, 0.0] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.4989, -0.2196, 0.6920], axis: [0.9285, -0.3714, 0.0] }
   - id: pipe_2                  # faces the robot, tilted 20°: the opening looks down
     cavity: *astm
-    source:
-      pose: { frame: world, opening: [0.4983, -0.1200, 0.7332], axis: [0.9397, 0.0, 0.342] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.4983, -0.1200, 0.7332], axis: [0.9397, 0.0, 0.342] }
   - id: pipe_3                  # faces the robot straight on
     cavity: *astm
-    source:
-      pose: { frame: world, opening: [0.4950, 0.0000, 0.6920], axis: [1.0, 0.0, 0.0] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.4950, 0.0000, 0.6920], axis: [1.0, 0.0, 0.0] }
   - id: pipe_4                  # tilted 50°: the opening looks up toward the robot
     cavity: *astm
-    source:
-      pose: { frame: world, opening: [0.5146, 0.1200, 0.6841], axis: [0.6428, 0.0, -0.766] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.5146, 0.1200, 0.6841], axis: [0.6428, 0.0, -0.766] }
   - id: pipe_5                  # yawed 22° toward the base, tilted 30°
     cavity: *astm
-    source:
-      pose: { frame: world, opening: [0.5058, 0.2223, 0.7495], axis: [0.8041, 0.3216, -0.5] }
+    source: { capture: { posture: survey } }
+    truth: { frame: world, opening: [0.5058, 0.2223, 0.7495], axis: [0.8041, 0.3216, -0.5] }
 
 solver:
   rng_seed: 7

@@ -12,6 +12,7 @@ pub mod graph;
 pub mod ik;
 pub mod mission;
 pub mod observe;
+pub mod perceive;
 pub mod pipeline;
 pub mod plan;
 pub mod platform;

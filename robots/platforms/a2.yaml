@@ -18,7 +18,7 @@ robot:
   postures:
     stowed: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     observe: [0.0, 1.2, -1.0, 0.0, 0.55, 0.0]
-    survey: [0.0, 1.0, -0.9, 0.0, 0.5, 0.0]
+    survey: [0.0, 0.2, -0.85, 0.0, 1.1, 0.0]
   start: stowed
 # The arm's base on a 10 mm plate on the trunk top (z 0.092 in the trunk frame), 5 cm behind
 # the trunk origin so the front protrusions stay clear of the shoulder.

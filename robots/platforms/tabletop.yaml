@@ -16,7 +16,7 @@ robot:
   postures:
     stowed: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]          # the Piper's rest posture, folded
     observe: [0.0, 1.2, -1.0, 0.0, 0.55, 0.0]       # camera ~37° down, 0.35 m above the table
-    survey: [0.0, 1.0, -0.9, 0.0, 0.5, 0.0]         # farther back, the whole fixture in view
+    survey: [0.0, 0.2, -0.85, 0.0, 1.1, 0.0]        # camera back and up, the whole fixture in view
   start: stowed
 world_from_base: { xyz: [0.0, 0.0, 0.0] }
 limits:

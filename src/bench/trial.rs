@@ -124,6 +124,7 @@ pub fn run_trial(
         },
         constraints: mission.defaults.clone(),
         collide: true,
+        truth: None,
     };
     let camera =
         crate::observe::camera_fk(&mission.robot.chain, ctx.q0, &mission.robot.tip_from_camera);

@@ -41,6 +41,9 @@ pub struct AgentArgs {
     /// Plans older than this are refused, s.
     #[arg(long, default_value_t = 30.0)]
     pub max_plan_age: f64,
+    /// Simulate the eye-in-hand camera with this mission's true scene (answers `capture`).
+    #[arg(long)]
+    pub camera_scene: Option<PathBuf>,
 }
 
 /// Serves until the process is stopped.
@@ -67,9 +70,17 @@ pub fn run(args: &AgentArgs) -> Exit {
         rng_seed: args.seed,
         realtime_factor: args.realtime,
     };
-    let core = Arc::new(AgentCore::new(Box::new(SimulatedArm::new(
-        info, start, model,
-    ))));
+    let mut arm = SimulatedArm::new(info, start, model);
+    if let Some(spec) = &args.camera_scene {
+        match crate::mission::load_mission(spec) {
+            Ok(m) => arm = arm.with_camera(crate::sim::SimCamera::for_mission(&m)),
+            Err(errors) => {
+                print_errors(&errors, super::MessageFormat::Human);
+                return Exit::InvalidInput;
+            }
+        }
+    }
+    let core = Arc::new(AgentCore::new(Box::new(arm)));
     let listen = if args.listen.is_empty() && args.connect.is_empty() && args.zenoh_config.is_none()
     {
         vec!["tcp/127.0.0.1:7447".to_owned()]

@@ -11,7 +11,7 @@ use crate::dispatch::{
 };
 use crate::mission::Mission;
 use crate::pipeline::platform_info;
-use crate::sim::{SimulatedArm, TrackingModel};
+use crate::sim::{SimCamera, SimulatedArm, TrackingModel};
 use crate::spec::DispatchMode;
 
 /// Command-line overrides of the mission's dispatch section.
@@ -79,7 +79,8 @@ pub fn connect(mission: &Mission, overrides: &DispatchOverrides) -> Result<Link,
         platform_info(mission),
         mission.start.clone(),
         TrackingModel::from_spec(&mission.execution, mission.robot.chain.dof()),
-    );
+    )
+    .with_camera(SimCamera::for_mission(mission));
     let core = Arc::new(AgentCore::new(Box::new(arm)));
     let port = free_loopback_port()
         .map_err(|e| format!("no free loopback port for the embedded agent: {e}"))?;

@@ -4,6 +4,8 @@
 mod agent;
 mod bench;
 mod dispatch;
+mod perceive;
+mod render;
 mod run;
 mod schema;
 mod self_collision;
@@ -112,6 +114,22 @@ pub enum Command {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Render the simulated camera's view of a target at a posture (image, masks, truth).
+    Render {
+        /// The mission.
+        spec: PathBuf,
+        /// The target.
+        #[arg(long)]
+        target: String,
+        /// The posture to look from.
+        #[arg(long)]
+        posture: String,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Estimate an opening's centre and axis from an image and its body and rim masks.
+    Perceive(perceive::PerceiveArgs),
     /// Serve one platform over Zenoh: check and execute plans on the simulated arm.
     Agent(agent::AgentArgs),
     /// Derive a robot's self-collision matrix by sampling (like MoveIt's setup assistant).
@@ -172,6 +190,16 @@ pub fn main() -> Exit {
             },
         ),
         (Some(Command::Agent(args)), _) => agent::run(&args),
+        (Some(Command::Perceive(args)), _) => perceive::run(&args),
+        (
+            Some(Command::Render {
+                spec,
+                target,
+                posture,
+                out,
+            }),
+            _,
+        ) => render::run(&spec, &target, &posture, &out),
         (
             Some(Command::Bench {
                 spec,

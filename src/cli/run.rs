@@ -37,6 +37,7 @@ fn progress(targets: usize) -> impl FnMut(Event) {
     let mut current = String::new();
     move |event| match (&bar, event) {
         (Some(bar), Event::Survey) => bar.set_message("moving to the survey posture"),
+        (Some(bar), Event::Capture(p)) => bar.set_message(format!("capturing at `{p}`")),
         (Some(bar), Event::TargetStarted(_, _, id)) => {
             current = id;
             bar.set_message(current.clone());
@@ -50,6 +51,7 @@ fn progress(targets: usize) -> impl FnMut(Event) {
             }
         }
         (None, Event::Survey) => eprintln!("moving to the survey posture"),
+        (None, Event::Capture(p)) => eprintln!("capturing at `{p}`"),
         (None, Event::TargetStarted(i, n, id)) => eprintln!("[{}/{n}] {id}", i + 1),
         (None, Event::TargetDone(id, outcome)) => eprintln!("[done] {id}: {}", outcome.name()),
         (None, Event::Stage(_)) => {}

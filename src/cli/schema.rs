@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use super::Exit;
-use crate::dispatch::{ExecutionResult, JointState, Plan};
+use crate::dispatch::{CaptureRequest, CaptureResult, ExecutionResult, JointState, Plan};
 use crate::report::Report;
 use crate::spec::{MissionSpec, PlatformSpec, schema_of};
 
@@ -19,6 +19,8 @@ pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {
             schema_of::<ExecutionResult>(),
         ),
         ("joint_state.schema.json", schema_of::<JointState>()),
+        ("capture_request.schema.json", schema_of::<CaptureRequest>()),
+        ("capture_result.schema.json", schema_of::<CaptureResult>()),
     ]
 }
 

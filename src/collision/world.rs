@@ -248,6 +248,11 @@ impl CollisionWorld {
         });
     }
 
+    /// Removes the static obstacles named `name` (a perceived tube before its re-estimate).
+    pub fn remove_obstacle(&mut self, name: &str) {
+        self.statics.retain(|s| s.name != name);
+    }
+
     /// The padding the robot's shapes were inflated by.
     pub fn padding(&self) -> f64 {
         self.padding

@@ -5,6 +5,7 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
+use super::capture::{CaptureRequest, CaptureResult, CaptureStatus};
 use super::check::check_plan;
 use super::messages::{
     ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, now_unix_s,
@@ -70,6 +71,35 @@ impl AgentCore {
             .try_lock()
             .map(|d| d.state())
             .unwrap_or_default()
+    }
+
+    /// Captures an image at the current state (refused while a plan executes).
+    pub fn capture(&self, request: &CaptureRequest) -> CaptureResult {
+        if self.busy.load(Ordering::SeqCst) {
+            return CaptureResult::refused(
+                &request.request_id,
+                CaptureStatus::Busy,
+                "a plan is executing".to_owned(),
+                Vec::new(),
+            );
+        }
+        let Ok(mut driver) = self.driver.lock() else {
+            return CaptureResult::refused(
+                &request.request_id,
+                CaptureStatus::Unavailable,
+                "driver poisoned".to_owned(),
+                Vec::new(),
+            );
+        };
+        match driver.capture() {
+            Ok(capture) => CaptureResult::captured(&request.request_id, &capture),
+            Err(message) => CaptureResult::refused(
+                &request.request_id,
+                CaptureStatus::Unavailable,
+                message,
+                driver.state(),
+            ),
+        }
     }
 
     /// Handles one plan: replay a stored result, refuse when busy or invalid, else execute.

@@ -11,6 +11,7 @@ use zenoh::pubsub::Subscriber;
 use zenoh::sample::SampleKind;
 use zenoh::session::Session;
 
+use super::capture::{CaptureRequest, CaptureResult};
 use super::messages::{ExecutionResult, Plan};
 use super::runner::{DispatchFailure, Executor};
 use super::transport::Keys;
@@ -109,19 +110,20 @@ impl ZenohExecutor {
     }
 
     /// One query attempt: `Ok(Some)` with the answer, `Ok(None)` when it timed out.
-    fn attempt(
+    fn attempt<T: serde::de::DeserializeOwned>(
         &self,
+        key: &str,
         body: &[u8],
         timeout: Duration,
-    ) -> Result<Option<ExecutionResult>, DispatchFailure> {
+    ) -> Result<Option<T>, DispatchFailure> {
         let replies = self
             .session
-            .get(self.keys.execute())
+            .get(key)
             .payload(body.to_vec())
             .timeout(timeout)
             .wait()
             .map_err(|e| DispatchFailure {
-                message: format!("query {}: {e}", self.keys.execute()),
+                message: format!("query {key}: {e}"),
             })?;
         loop {
             if !self.alive.load(Ordering::SeqCst) {
@@ -133,15 +135,11 @@ impl ZenohExecutor {
                         Ok(sample) => serde_json::from_slice(&sample.payload().to_bytes())
                             .map(Some)
                             .map_err(|e| DispatchFailure {
-                                message: format!(
-                                    "unreadable answer from {}: {e}",
-                                    self.keys.execute()
-                                ),
+                                message: format!("unreadable answer from {key}: {e}"),
                             }),
                         Err(err) => Err(DispatchFailure {
                             message: format!(
-                                "{} answered an error: {}",
-                                self.keys.execute(),
+                                "{key} answered an error: {}",
                                 String::from_utf8_lossy(&err.payload().to_bytes())
                             ),
                         }),
@@ -156,6 +154,27 @@ impl ZenohExecutor {
 }
 
 impl Executor for ZenohExecutor {
+    fn capture(&mut self, request: &CaptureRequest) -> Result<CaptureResult, DispatchFailure> {
+        if !self.alive.load(Ordering::SeqCst) {
+            return Err(self.lost());
+        }
+        let body = serde_json::to_vec(request).map_err(|e| DispatchFailure {
+            message: e.to_string(),
+        })?;
+        let key = self.keys.capture();
+        for _ in 0..=self.settings.retries {
+            if let Some(result) = self.attempt(&key, &body, self.settings.query_timeout)? {
+                return Ok(result);
+            }
+        }
+        Err(DispatchFailure {
+            message: format!(
+                "no answer from `{key}` in {} attempts",
+                self.settings.retries + 1
+            ),
+        })
+    }
+
     fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
         if !self.alive.load(Ordering::SeqCst) {
             return Err(self.lost());
@@ -164,8 +183,9 @@ impl Executor for ZenohExecutor {
             message: e.to_string(),
         })?;
         let timeout = Duration::from_secs_f64(plan.duration_s()) + self.settings.query_timeout;
+        let key = self.keys.execute();
         for _ in 0..=self.settings.retries {
-            if let Some(result) = self.attempt(&body, timeout)? {
+            if let Some(result) = self.attempt(&key, &body, timeout)? {
                 return Ok(result);
             }
         }

@@ -3,6 +3,7 @@
 //! runner side (liveliness, timeouts, retries), and the key expressions of the protocol.
 
 mod agent;
+mod capture;
 mod check;
 mod client;
 mod messages;
@@ -11,6 +12,7 @@ mod serve;
 mod transport;
 
 pub use agent::AgentCore;
+pub use capture::{Capture, CaptureMask, CaptureRequest, CaptureResult, CaptureStatus};
 pub use check::{PlatformInfo, Refusal, check_plan};
 pub use client::{ClientSettings, ZenohExecutor};
 pub use messages::{

@@ -11,6 +11,7 @@ use zenoh::query::Queryable;
 use zenoh::session::Session;
 
 use super::agent::AgentCore;
+use super::capture::{CaptureRequest, CaptureResult, CaptureStatus};
 use super::messages::{ExecutionResult, ExecutionStatus, PROTOCOL_VERSION, Plan, now_unix_s};
 use super::transport::Keys;
 
@@ -20,6 +21,7 @@ pub struct AgentServer {
     keys: Keys,
     _token: LivelinessToken,
     _execute: Queryable<()>,
+    _capture: Queryable<()>,
     _cancel: Subscriber<()>,
     session: Session,
 }
@@ -80,6 +82,31 @@ impl AgentServer {
             })
             .wait()
             .map_err(|e| format!("declare {}: {e}", keys.execute()))?;
+        let capture_core = core.clone();
+        let capture = session
+            .declare_queryable(keys.capture())
+            .callback(move |query| {
+                let core = capture_core.clone();
+                std::thread::spawn(move || {
+                    let bytes = query
+                        .payload()
+                        .map(|p| p.to_bytes().into_owned())
+                        .unwrap_or_default();
+                    let result = match serde_json::from_slice::<CaptureRequest>(&bytes) {
+                        Ok(request) => core.capture(&request),
+                        Err(e) => CaptureResult::refused(
+                            "",
+                            CaptureStatus::Unavailable,
+                            format!("malformed capture request: {e}"),
+                            Vec::new(),
+                        ),
+                    };
+                    let body = serde_json::to_vec(&result).unwrap_or_default();
+                    let _ = query.reply(query.key_expr().clone(), body).wait();
+                });
+            })
+            .wait()
+            .map_err(|e| format!("declare {}: {e}", keys.capture()))?;
         let cancel_core = core.clone();
         let cancel = session
             .declare_subscriber(keys.cancel())
@@ -96,6 +123,7 @@ impl AgentServer {
             keys,
             _token: token,
             _execute: execute,
+            _capture: capture,
             _cancel: cancel,
             session,
         })

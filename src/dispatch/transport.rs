@@ -8,6 +8,7 @@
 //! | `<prefix>/<platform>/joint_states` | publication | [`JointState`](super::JointState) while moving |
 //! | `<prefix>/<platform>/cancel` | subscription | any payload: stop at the next waypoint |
 //! | `<prefix>/<platform>/agent` | liveliness token | present while the agent serves |
+//! | `<prefix>/<platform>/capture` | queryable | request [`CaptureRequest`](super::CaptureRequest), reply [`CaptureResult`](super::CaptureResult) |
 //!
 //! Payloads are JSON (UTF-8). Without a Zenoh configuration file, sessions are peers with
 //! multicast and gossip scouting off, so they only talk to the endpoints they are given.
@@ -52,6 +53,11 @@ impl Keys {
     /// The agent's liveliness token.
     pub fn agent(&self) -> String {
         self.key("agent")
+    }
+
+    /// The capture queryable.
+    pub fn capture(&self) -> String {
+        self.key("capture")
     }
 }
 

@@ -137,6 +137,17 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
                 "a clearance smaller than the inner radius",
             );
         }
+        let posture = |check: &mut Checker<'_>, name: &str, pointer: &str| {
+            let robot = robot.as_ref()?;
+            resolve_posture(
+                &crate::spec::PostureRef::Named(name.to_owned()),
+                &robot.postures(),
+                &robot.model.chain,
+                check.file,
+                pointer,
+                check.errors,
+            )
+        };
         let source = match &target.source {
             SourceSpec::Pose(pose) => pose_source(
                 &mut check,
@@ -144,8 +155,59 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
                 pose,
                 robot.as_ref(),
                 &platform.world_from_base,
-            ),
+            )
+            .map(|(opening, axis)| TargetSource::Known { opening, axis }),
+            SourceSpec::Perception(p) => {
+                let pointer = format!("{at}/source/perception");
+                let mut files = Vec::new();
+                for (field, rel) in [
+                    ("image", &p.image),
+                    ("body_mask", &p.body_mask),
+                    ("rim_mask", &p.rim_mask),
+                ] {
+                    let resolved = relative_to(path, rel);
+                    if !resolved.is_file() {
+                        check.error(
+                            ErrorKind::MissingFile,
+                            &format!("{pointer}/{field}"),
+                            format!("{field} not found: tried `{}`", resolved.display()),
+                            "an existing PNG file",
+                        );
+                    }
+                    files.push(resolved);
+                }
+                let q = posture(&mut check, &p.posture, &format!("{pointer}/posture"));
+                match (q, files.as_slice()) {
+                    (Some(q), [image, body_mask, rim_mask]) => Some(TargetSource::Files {
+                        image: image.clone(),
+                        body_mask: body_mask.clone(),
+                        rim_mask: rim_mask.clone(),
+                        posture: p.posture.clone(),
+                        q,
+                    }),
+                    _ => None,
+                }
+            }
+            SourceSpec::Capture(c) => posture(
+                &mut check,
+                &c.posture,
+                &format!("{at}/source/capture/posture"),
+            )
+            .map(|q| TargetSource::Capture {
+                posture: c.posture.clone(),
+                q,
+                second_look: c.second_look,
+            }),
         };
+        let truth = target.truth.as_ref().and_then(|t| {
+            pose_source(
+                &mut check,
+                &format!("{at}/truth"),
+                t,
+                robot.as_ref(),
+                &platform.world_from_base,
+            )
+        });
         if let (Some(cavity), Some(source)) = (cavity, source) {
             targets.push(TargetTask {
                 id: target.id.clone(),
@@ -154,6 +216,7 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
                 source,
                 constraints,
                 collide: target.collide,
+                truth,
             });
         }
     }
@@ -246,6 +309,7 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
         planner: spec.planner.clone(),
         execution: spec.execution.clone(),
         dispatch,
+        perception: spec.perception.clone(),
         bench: spec.bench.clone(),
     })
 }
@@ -402,7 +466,7 @@ fn pose_source(
     pose: &PoseSourceSpec,
     robot: Option<&CompiledRobot>,
     world_from_base: &crate::robot::Iso,
-) -> Option<TargetSource> {
+) -> Option<(Vector3<f64>, Unit<Vector3<f64>>)> {
     let raw = Vector3::from(pose.axis);
     let norm = raw.norm();
     if !norm.is_finite() || norm < 1e-9 {
@@ -452,10 +516,10 @@ fn pose_source(
         (FrameKind::Base, None) => crate::robot::Iso::identity(),
         (FrameKind::World, None) => world_from_base.inverse(),
     };
-    Some(TargetSource::Known {
-        opening: frame_from.transform_point(&Point3::from(opening)).coords,
-        axis: Unit::new_normalize(frame_from.rotation * axis.into_inner()),
-    })
+    Some((
+        frame_from.transform_point(&Point3::from(opening)).coords,
+        Unit::new_normalize(frame_from.rotation * axis.into_inner()),
+    ))
 }
 
 /// Checks solver, planner, execution and dispatch settings.
@@ -551,6 +615,15 @@ fn settings(check: &mut Checker<'_>, spec: &MissionSpec) {
         e.realtime_factor,
         "the realtime factor",
     );
+
+    for (field, what) in spec.perception.problems() {
+        check.error(
+            ErrorKind::OutOfRange,
+            &format!("/perception/{field}"),
+            format!("perception setting {field}: {what}"),
+            what,
+        );
+    }
 
     if let Some(b) = &spec.bench {
         check.positive(

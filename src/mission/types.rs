@@ -7,7 +7,9 @@ use nalgebra::{Unit, Vector3};
 use crate::observe::{Constraints, Target};
 use crate::platform::Platform;
 use crate::robot::RobotModel;
-use crate::spec::{BenchSpec, DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec, SourceFile};
+use crate::spec::{
+    BenchSpec, DispatchSpec, ExecutionSpec, PerceptionSpec, PlannerSpec, SolverSpec, SourceFile,
+};
 
 /// A mission ready to run.
 #[derive(Clone, Debug)]
@@ -46,6 +48,8 @@ pub struct Mission {
     pub execution: ExecutionSpec,
     /// Dispatch settings, validated.
     pub dispatch: DispatchSpec,
+    /// Perception settings.
+    pub perception: PerceptionSpec,
     /// Benchmark settings, when the spec has them.
     pub bench: Option<BenchSpec>,
 }
@@ -76,6 +80,8 @@ pub struct TargetTask {
     pub constraints: Constraints,
     /// Whether the tube is in the collision scene.
     pub collide: bool,
+    /// Simulation only: the true opening and axis in the base frame.
+    pub truth: Option<(Vector3<f64>, Unit<Vector3<f64>>)>,
 }
 
 /// How the target's opening and axis are known.
@@ -88,6 +94,28 @@ pub enum TargetSource {
         /// a in the base frame (from the opening into the cavity).
         axis: Unit<Vector3<f64>>,
     },
+    /// Perceived from files taken at a posture.
+    Files {
+        /// Image, body mask, rim mask (resolved paths).
+        image: PathBuf,
+        /// Body mask.
+        body_mask: PathBuf,
+        /// Rim mask.
+        rim_mask: PathBuf,
+        /// The posture's name.
+        posture: String,
+        /// Its joint values.
+        q: Vec<f64>,
+    },
+    /// Perceived from a capture at a posture.
+    Capture {
+        /// The posture's name.
+        posture: String,
+        /// Its joint values.
+        q: Vec<f64>,
+        /// Capture again from the first view and re-solve against the closer estimate.
+        second_look: bool,
+    },
 }
 
 impl TargetTask {
@@ -95,7 +123,15 @@ impl TargetTask {
     pub fn known_target(&self) -> Option<Target> {
         match &self.source {
             TargetSource::Known { opening, axis } => Some(self.target_at(*opening, *axis)),
+            TargetSource::Files { .. } | TargetSource::Capture { .. } => None,
         }
+    }
+
+    /// Where the target really is: the truth of a simulation, else a pose given in the spec.
+    pub fn true_target(&self) -> Option<Target> {
+        self.truth
+            .map(|(opening, axis)| self.target_at(opening, axis))
+            .or_else(|| self.known_target())
     }
 
     /// This target's cavity at an opening and axis in the base frame.

@@ -3,6 +3,7 @@
 
 mod run;
 mod solve;
+mod source;
 mod world;
 
 pub use run::{
@@ -10,4 +11,5 @@ pub use run::{
     platform_info, run_mission,
 };
 pub use solve::{CandidateReport, RefinementReport, Solution, Solved, solve_target};
+pub use source::{PerceptionRecord, Resolved, from_capture, from_files};
 pub use world::{mission_scene, mission_world, tube_obstacle};

@@ -8,26 +8,30 @@ use std::time::Instant;
 
 use crate::collision::CollisionWorld;
 use crate::dispatch::{
-    ExecutionStatus, Executor, PROTOCOL_VERSION, Plan, PlatformInfo, now_unix_s,
+    CaptureRequest, CaptureResult, CaptureStatus, ExecutionStatus, Executor, PROTOCOL_VERSION,
+    Plan, PlatformInfo, now_unix_s,
 };
 use crate::mission::{Mission, TargetSource, TargetTask};
 use crate::observe::Target;
 use crate::plan::{PlanFailure, PlannedPath, PlannerSettings, plan_motion};
 use crate::report::{
-    CandidateEntry, CavityReport, MotionReport, Outcome, PlanningRecord, PoseReport,
-    REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SpecRef, StageTimings, Summary,
-    TargetBase, TargetReport, write_report,
+    CandidateEntry, CavityReport, LookDecision, MotionReport, Outcome, PlanningRecord, PoseReport,
+    REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SecondLook, SpecRef, StageTimings,
+    Summary, TargetBase, TargetReport, write_report,
 };
 use crate::verify::verify;
 
 use super::solve::{Solved, solve_target};
-use super::world::{mission_scene, mission_world};
+use super::source::{PerceptionRecord, Resolved, from_capture, from_files};
+use super::world::{mission_scene, mission_world, tube_obstacle};
 
 /// Progress of a run, for a display.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Event {
     /// Moving to the survey posture.
     Survey,
+    /// Moving to a capture posture and capturing.
+    Capture(String),
     /// A target started (index, count, id).
     TargetStarted(usize, usize, String),
     /// A stage of the current target started.
@@ -126,13 +130,15 @@ pub fn run_mission<'a>(
         }
         runner.report.survey = motion;
     }
-    for (index, task) in mission.targets.iter().enumerate() {
+    let (resolved, end) = runner.sources(&current);
+    current = end;
+    for ((index, task), source) in mission.targets.iter().enumerate().zip(resolved) {
         (runner.options.progress)(Event::TargetStarted(
             index,
             mission.targets.len(),
             task.id.clone(),
         ));
-        let (target_report, end) = runner.inspect(task, &current);
+        let (target_report, end) = runner.inspect(task, source, &current);
         (runner.options.progress)(Event::TargetDone(task.id.clone(), target_report.outcome));
         if let Some(end) = end {
             current = end;
@@ -170,6 +176,7 @@ fn empty_report(mission: &Mission, scene: &[crate::platform::Obstacle], run_id: 
         world_from_base: PoseReport::from(&mission.platform.world_from_base),
         start_joints_rad: mission.start.clone(),
         survey: None,
+        captures: Vec::new(),
         scene: scene
             .iter()
             .map(|o| SceneObject {
@@ -300,26 +307,114 @@ impl Runner<'_> {
         }
     }
 
-    /// One target, start to end. Returns its record and the measured end state.
-    fn inspect(&mut self, task: &TargetTask, measured: &[f64]) -> (TargetReport, Option<Vec<f64>>) {
-        let started = Instant::now();
-        // A measured state may sit a hair beyond a limit (tracking noise at a limit): plans start
-        // from it clamped into the limits, which agents accept as the arm's state.
-        let mut start = measured.to_vec();
-        self.mission.robot.chain.clamp(&mut start);
-        let current = start.as_slice();
-        let mut timings = StageTimings::default();
-        (self.options.progress)(Event::Stage("source"));
-        let TargetSource::Known { opening, axis } = &task.source;
-        let target = task.target_at(*opening, *axis);
-        timings.source = started.elapsed().as_secs_f64();
+    /// Resolves every target's source up front: moves to each capture posture once and
+    /// captures there, perceives every image, and adds perceived tubes to the collision world.
+    /// Returns the targets (or why not) and the arm's state after the captures.
+    fn sources(&mut self, start: &[f64]) -> (Vec<(Resolved, f64)>, Vec<f64>) {
+        let mut current = start.to_vec();
+        let mut captures: Vec<(String, Option<crate::dispatch::CaptureResult>, String)> =
+            Vec::new();
+        for task in &self.mission.targets {
+            let TargetSource::Capture { posture, q, .. } = &task.source else {
+                continue;
+            };
+            if captures.iter().any(|(p, _, _)| p == posture) {
+                continue;
+            }
+            (self.options.progress)(Event::Capture(posture.clone()));
+            let motion = self.move_to(&format!("capture-{posture}"), q, &current, 0);
+            let reached = motion
+                .as_ref()
+                .is_some_and(|m| m.status == ExecutionStatus::Succeeded);
+            if let Some(m) = motion
+                .as_ref()
+                .filter(|m| !m.achieved_joints_rad.is_empty())
+            {
+                current = m.achieved_joints_rad.clone();
+            }
+            let result = if reached {
+                self.capture(posture)
+            } else {
+                Err(format!(
+                    "the capture posture `{posture}` could not be reached"
+                ))
+            };
+            if let Some(m) = motion {
+                self.report.captures.push(m);
+            }
+            let (capture, why) = match result {
+                Ok(c) => (Some(c), String::new()),
+                Err(why) => (None, why),
+            };
+            captures.push((posture.clone(), capture, why));
+        }
+        let mut out = Vec::new();
+        for task in &self.mission.targets {
+            let started = Instant::now();
+            let resolved: Resolved = match &task.source {
+                TargetSource::Known { opening, axis } => {
+                    Resolved::given(task.target_at(*opening, *axis))
+                }
+                TargetSource::Files {
+                    image,
+                    body_mask,
+                    rim_mask,
+                    posture,
+                    q,
+                } => from_files(self.mission, task, [image, body_mask, rim_mask], posture, q),
+                TargetSource::Capture { posture, .. } => {
+                    match captures.iter().find(|(p, _, _)| p == posture) {
+                        Some((_, Some(capture), _)) => {
+                            let dir = self.options.out_dir.join("captures").join(posture);
+                            from_capture(self.mission, task, capture, posture, &dir, None)
+                        }
+                        Some((_, None, why)) => Resolved::failed(why.clone()),
+                        None => Resolved::failed("no capture".to_owned()),
+                    }
+                }
+            };
+            if let (Ok(target), Some(_), true) = (&resolved.target, &resolved.record, task.collide)
+            {
+                Arc::make_mut(&mut self.world).add_obstacle(&tube_obstacle(&task.id, target));
+            }
+            out.push((resolved, started.elapsed().as_secs_f64()));
+        }
+        (out, current)
+    }
 
-        (self.options.progress)(Event::Stage("search"));
-        let world = self.clearance.then(|| self.world.clone());
-        let solution = solve_target(self.mission, task, target, current, world);
-        timings.search = solution.search_s;
-        timings.refine = solution.refine_s;
-        let graph_target = solution.graph.target.clone();
+    /// Asks the platform for an image at its current state.
+    fn capture(&mut self, label: &str) -> Result<CaptureResult, String> {
+        let request = CaptureRequest {
+            protocol: PROTOCOL_VERSION,
+            request_id: format!("{}-capture-{label}", self.options.run_id),
+        };
+        match self.executor.capture(&request) {
+            Ok(c) if c.status == CaptureStatus::Captured => Ok(c),
+            Ok(c) => Err(format!(
+                "the platform did not capture: {}",
+                c.message.unwrap_or_default()
+            )),
+            Err(f) => Err(f.message),
+        }
+    }
+
+    /// One target, start to end. Returns its record and the measured end state.
+    fn inspect(
+        &mut self,
+        task: &TargetTask,
+        source: (Resolved, f64),
+        measured: &[f64],
+    ) -> (TargetReport, Option<Vec<f64>>) {
+        let started = Instant::now();
+        let (resolved, source_s) = source;
+        let truth_base = task.truth.map(|(o, a)| TargetBase {
+            opening_m: o.into(),
+            axis: a.into_inner().into(),
+        });
+        let Resolved {
+            target,
+            record: perception,
+        } = resolved;
         let mut report = TargetReport {
             id: task.id.clone(),
             outcome: Outcome::NoFeasibleView,
@@ -329,37 +424,117 @@ impl Runner<'_> {
                 outer_radius_m: task.cavity.outer_radius,
                 length_m: task.cavity.length,
             },
-            target_base: TargetBase {
-                opening_m: graph_target.opening.into(),
-                axis: graph_target.axis.into_inner().into(),
-            },
+            target_base: truth_base.unwrap_or(TargetBase {
+                opening_m: [f64::NAN; 3],
+                axis: [f64::NAN; 3],
+            }),
+            truth_base,
+            perception,
+            second_look: None,
             thresholds: task.constraints.clone(),
-            start_joints_rad: current.to_vec(),
-            search: Some(solution.stats.clone()),
+            start_joints_rad: measured.to_vec(),
+            search: None,
             violated: Vec::new(),
             best_infeasible: None,
             candidates: Vec::new(),
             executed: None,
             verification: None,
-            timings_s: timings,
+            verification_perceived: None,
+            timings_s: StageTimings {
+                source: source_s,
+                ..StageTimings::default()
+            },
         };
+        let finish = |mut report: TargetReport, end: Option<Vec<f64>>| {
+            report.timings_s.total = started.elapsed().as_secs_f64() + source_s;
+            (report, end)
+        };
+        let target = match target {
+            Ok(t) => t,
+            Err(reason) => {
+                report.outcome = Outcome::PerceptionFailed;
+                report.reason = Some(reason);
+                return finish(report, None);
+            }
+        };
+        let mut motion = match self.visit(task, target.clone(), measured, &mut report) {
+            Ok(m) => m,
+            Err(end) => return finish(report, end),
+        };
+        let mut target = target;
+        if matches!(
+            task.source,
+            TargetSource::Capture {
+                second_look: true,
+                ..
+            }
+        ) {
+            let (look, closer) = self.second_look(task, &target, motion, &mut report);
+            motion = look.approach.clone();
+            if let Some((t, m)) = closer {
+                target = t;
+                motion = m;
+            }
+            report.second_look = Some(look);
+            if report.outcome == Outcome::DispatchFailed
+                || report.outcome == Outcome::ExecutionFailed
+            {
+                let end = report
+                    .executed
+                    .as_ref()
+                    .map(|m| m.achieved_joints_rad.clone())
+                    .filter(|q| !q.is_empty());
+                return finish(report, end);
+            }
+        }
+        let end = Some(motion.achieved_joints_rad.clone());
+        self.verify(task, &target, motion, &mut report);
+        finish(report, end)
+    }
+
+    /// Search, refine, plan and execute toward `target` from `current`, filling `report`.
+    /// Returns the succeeded motion, or the measured end state (if any) with the outcome set.
+    fn visit(
+        &mut self,
+        task: &TargetTask,
+        target: Target,
+        measured: &[f64],
+        report: &mut TargetReport,
+    ) -> Result<MotionReport, Option<Vec<f64>>> {
+        // A measured state may sit a hair beyond a limit (tracking noise at a limit): plans start
+        // from it clamped into the limits, which agents accept as the arm's state.
+        let mut start = measured.to_vec();
+        self.mission.robot.chain.clamp(&mut start);
+        let current = start.as_slice();
+        (self.options.progress)(Event::Stage("search"));
+        let world = self.clearance.then(|| self.world.clone());
+        let solution = solve_target(self.mission, task, target, current, world);
+        report.timings_s.search += solution.search_s;
+        report.timings_s.refine += solution.refine_s;
+        let graph_target = solution.graph.target.clone();
+        report.target_base = TargetBase {
+            opening_m: graph_target.opening.into(),
+            axis: graph_target.axis.into_inner().into(),
+        };
+        report.start_joints_rad = current.to_vec();
+        report.search = Some(solution.stats.clone());
+        report.candidates.clear();
         let candidates = match &solution.outcome {
             Solved::NoFeasibleView { best, violated } => {
+                report.outcome = Outcome::NoFeasibleView;
                 report.violated = violated.clone();
                 report.reason = Some(format!(
                     "no feasible view: the best state violates {}",
                     violated.join(", ")
                 ));
                 report.best_infeasible = Some(solution.report(0, best, None));
-                report.timings_s.total = started.elapsed().as_secs_f64();
-                return (report, None);
+                return Err(None);
             }
             Solved::Candidates(list) => list.clone(),
         };
 
         (self.options.progress)(Event::Stage("plan"));
         let plan_started = Instant::now();
-        let chain = &self.mission.robot.chain;
         let goals: Vec<Vec<f64>> = candidates.iter().map(|r| r.candidate.q.clone()).collect();
         let attempts = plan_candidates(
             self.mission,
@@ -371,15 +546,14 @@ impl Runner<'_> {
             &task.id,
         );
         for ((i, refined), planning) in candidates.iter().enumerate().zip(attempts.records) {
-            let entry = solution.report(i + 1, &refined.candidate, refined.refinement.as_ref());
+            let candidate = solution.report(i + 1, &refined.candidate, refined.refinement.as_ref());
             report.candidates.push(CandidateEntry {
-                candidate: entry,
+                candidate,
                 planning,
             });
         }
-        let chosen = attempts.chosen;
-        report.timings_s.plan = plan_started.elapsed().as_secs_f64();
-        let Some((rank, path)) = chosen else {
+        report.timings_s.plan += plan_started.elapsed().as_secs_f64();
+        let Some((rank, path)) = attempts.chosen else {
             report.outcome = Outcome::PlanningFailed;
             let reasons: Vec<String> = report
                 .candidates
@@ -390,22 +564,20 @@ impl Runner<'_> {
                 "no candidate could be planned to ({})",
                 summarize(&reasons)
             ));
-            report.timings_s.total = started.elapsed().as_secs_f64();
-            return (report, None);
+            return Err(None);
         };
 
         (self.options.progress)(Event::Stage("execute"));
         let execute_started = Instant::now();
         let plan = self.plan_message(&task.id, &path);
         let motion = self.dispatch(rank, &plan);
-        report.timings_s.execute = execute_started.elapsed().as_secs_f64();
+        report.timings_s.execute += execute_started.elapsed().as_secs_f64();
         let motion = match motion {
             Ok(m) => m,
             Err(message) => {
                 report.outcome = Outcome::DispatchFailed;
                 report.reason = Some(message);
-                report.timings_s.total = started.elapsed().as_secs_f64();
-                return (report, None);
+                return Err(None);
             }
         };
         let end =
@@ -418,22 +590,164 @@ impl Runner<'_> {
                 motion.message.clone().unwrap_or_default()
             ));
             report.executed = Some(motion);
-            report.timings_s.total = started.elapsed().as_secs_f64();
-            return (report, end);
+            return Err(end);
         }
+        Ok(motion)
+    }
 
-        (self.options.progress)(Event::Stage("verify"));
-        let verify_started = Instant::now();
-        let verification = verify(
-            chain,
+    /// Coarse to fine: captures at the first view, perceives the opening from close, and
+    /// re-solves and moves when the first view does not satisfy the closer estimate. Returns
+    /// the record and, when the closer estimate was used, it with the motion that ends the visit.
+    fn second_look(
+        &mut self,
+        task: &TargetTask,
+        first: &Target,
+        approach: MotionReport,
+        report: &mut TargetReport,
+    ) -> (SecondLook, Option<(Target, MotionReport)>) {
+        (self.options.progress)(Event::Stage("second look"));
+        let source_started = Instant::now();
+        let q = approach.achieved_joints_rad.clone();
+        let label = format!("view-{}", task.id);
+        let dir = self.options.out_dir.join("captures").join(&label);
+        let resolved = match self.capture(&label) {
+            Ok(capture) => from_capture(
+                self.mission,
+                task,
+                &capture,
+                "first view",
+                &dir,
+                Some(first),
+            ),
+            Err(why) => Resolved::failed(why),
+        };
+        report.timings_s.source += source_started.elapsed().as_secs_f64();
+        let first_target = TargetBase {
+            opening_m: first.opening.into(),
+            axis: first.axis.into_inner().into(),
+        };
+        let bare = || {
+            let camera = crate::observe::camera_fk(
+                &self.mission.robot.chain,
+                &q,
+                &self.mission.robot.tip_from_camera,
+            );
+            PerceptionRecord::new("capture", "first view", &q, &camera, Default::default())
+        };
+        let (closer, perception) = (resolved.target, resolved.record.unwrap_or_else(bare));
+        let mut look = SecondLook {
+            first_target,
+            approach,
+            perception,
+            opening_shift_m: None,
+            axis_turn_rad: None,
+            axis_from_first_estimate: false,
+            decision: LookDecision::KeptFirst,
+            note: None,
+        };
+        let closer = match closer {
+            Ok(t) => t,
+            Err(why) => {
+                look.note = Some(why);
+                return (look, None);
+            }
+        };
+        // The closer view fixes the centre (its error grows with depth²); the axis comes from
+        // the more oblique view (an ellipse near a circle leaves the tilt ill-conditioned, and
+        // the first view looks along the axis by design).
+        let oblique = |r: Option<&PerceptionRecord>| {
+            r.and_then(PerceptionRecord::obliquity_rad).unwrap_or(0.0)
+        };
+        look.axis_from_first_estimate = look.perception.bottom.is_none()
+            && oblique(report.perception.as_ref()) > oblique(Some(&look.perception));
+        let closer = if look.axis_from_first_estimate {
+            task.target_at(closer.opening, first.axis)
+        } else {
+            closer
+        };
+        look.opening_shift_m = Some((closer.opening - first.opening).norm());
+        look.axis_turn_rad = Some(closer.axis.angle(&first.axis));
+        if task.collide {
+            let world = Arc::make_mut(&mut self.world);
+            world.remove_obstacle(&task.id);
+            world.add_obstacle(&tube_obstacle(&task.id, &closer));
+        }
+        // Stay only with margin: a view at the edge of the region for the closer estimate is
+        // re-solved toward its centre.
+        let here = self.check(task, &closer, &q);
+        let c = &task.constraints;
+        if here.success
+            && here.axis_error_rad <= 0.5 * c.axis_max_rad
+            && here.lateral_error_m <= 0.5 * c.lateral_max_m
+        {
+            look.decision = LookDecision::Stayed;
+            let motion = look.approach.clone();
+            return (look, Some((closer, motion)));
+        }
+        let saved = report.clone();
+        match self.visit(task, closer.clone(), &q, report) {
+            Ok(motion) => {
+                look.decision = LookDecision::Moved;
+                (look, Some((closer, motion)))
+            }
+            Err(_)
+                if matches!(
+                    report.outcome,
+                    Outcome::DispatchFailed | Outcome::ExecutionFailed
+                ) =>
+            {
+                look.decision = LookDecision::Moved;
+                look.note = report.reason.clone();
+                (look, None)
+            }
+            Err(_) => {
+                // The arm still sits at the first view: verify it there against the closer estimate.
+                look.decision = LookDecision::StayedUnsolved;
+                look.note = report.reason.clone();
+                let timings = report.timings_s;
+                *report = saved;
+                report.timings_s = timings;
+                let motion = look.approach.clone();
+                (look, Some((closer, motion)))
+            }
+        }
+    }
+
+    /// The verification at joint values `q` against `target`.
+    fn check(&self, task: &TargetTask, target: &Target, q: &[f64]) -> crate::verify::Verification {
+        verify(
+            &self.mission.robot.chain,
             &self.mission.robot.tip_from_camera,
             &self.mission.robot.intrinsics,
-            &graph_target,
+            target,
             &task.constraints,
-            &motion.achieved_joints_rad,
+            q,
             &self.mission.platform.world_from_base.inverse(),
-        );
+        )
+    }
+
+    /// Verifies the measured end state of `motion` and sets the outcome: against the truth when
+    /// the simulation knows it (axis sign as the robot saw it), else against `target`.
+    fn verify(
+        &mut self,
+        task: &TargetTask,
+        target: &Target,
+        motion: MotionReport,
+        report: &mut TargetReport,
+    ) {
+        (self.options.progress)(Event::Stage("verify"));
+        let verify_started = Instant::now();
+        let q = &motion.achieved_joints_rad;
+        let truth = task
+            .truth
+            .and_then(|_| task.true_target())
+            .map(|t| t.facing(&self.camera_at(q)));
+        let verification = self.check(task, truth.as_ref().unwrap_or(target), q);
+        if truth.is_some() {
+            report.verification_perceived = Some(self.check(task, target, q));
+        }
         report.timings_s.verify = verify_started.elapsed().as_secs_f64();
+        report.reason = None;
         report.outcome = if verification.success {
             Outcome::Success
         } else {
@@ -450,12 +764,19 @@ impl Runner<'_> {
         };
         report.verification = Some(verification);
         report.executed = Some(motion);
-        report.timings_s.total = started.elapsed().as_secs_f64();
-        (report, end)
     }
 
-    /// The obstacle between the camera at `q` and the target's opening, if any: the central
-    /// sight line (a 5 mm capsule, stopping 1 cm short of the opening) must be clear.
+    /// The camera's position at joint values `q`.
+    fn camera_at(&self, q: &[f64]) -> nalgebra::Vector3<f64> {
+        crate::observe::camera_fk(
+            &self.mission.robot.chain,
+            q,
+            &self.mission.robot.tip_from_camera,
+        )
+        .translation
+        .vector
+    }
+
     fn write(&mut self, complete: bool) -> Result<(), RunError> {
         let r = &mut self.report;
         r.complete = complete;

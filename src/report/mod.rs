@@ -11,8 +11,8 @@ mod write;
 pub use html::render_html;
 pub use summary::summary_table;
 pub use types::{
-    CandidateEntry, CavityReport, MotionReport, Outcome, PlanningRecord, PoseReport,
-    REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SpecRef, StageTimings, Summary,
-    TargetBase, TargetReport,
+    CandidateEntry, CavityReport, LookDecision, MotionReport, Outcome, PlanningRecord, PoseReport,
+    REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SecondLook, SpecRef, StageTimings,
+    Summary, TargetBase, TargetReport,
 };
 pub use write::{write_atomic, write_report};

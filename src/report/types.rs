@@ -47,6 +47,9 @@ pub struct Report {
     /// The motion to the survey posture, when the mission has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub survey: Option<MotionReport>,
+    /// Motions to capture postures, in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub captures: Vec<MotionReport>,
     /// Every obstacle the planner checked, in the robot base frame.
     pub scene: Vec<SceneObject>,
     /// One entry per target, in mission order.
@@ -142,6 +145,8 @@ pub enum Outcome {
     ExecutionFailed,
     /// Executed, but the measured state fails the inspection criteria.
     VerificationFailed,
+    /// Perception found no opening in the image (an extension of the contract's outcomes).
+    PerceptionFailed,
 }
 
 impl Outcome {
@@ -154,6 +159,7 @@ impl Outcome {
             Self::DispatchFailed => "dispatch_failed",
             Self::ExecutionFailed => "execution_failed",
             Self::VerificationFailed => "verification_failed",
+            Self::PerceptionFailed => "perception_failed",
         }
     }
 }
@@ -265,6 +271,46 @@ pub struct StageTimings {
     pub total: f64,
 }
 
+/// What the second look decided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum LookDecision {
+    /// The first view satisfies the closer estimate with margin (axis and lateral errors within
+    /// half their limits): no second move.
+    Stayed,
+    /// Re-solved against the closer estimate and moved.
+    Moved,
+    /// Perception failed at the first view: the first estimate stands.
+    KeptFirst,
+    /// Re-solving or planning for the closer estimate failed: the arm stays at the first view.
+    StayedUnsolved,
+}
+
+/// Coarse to fine: the first view's capture and what followed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct SecondLook {
+    /// The target as first estimated.
+    pub first_target: TargetBase,
+    /// The motion to the first view, planned against the first estimate.
+    pub approach: MotionReport,
+    /// What perception made of the capture at the first view.
+    pub perception: crate::pipeline::PerceptionRecord,
+    /// How far the opening estimate moved, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub opening_shift_m: Option<f64>,
+    /// How far the axis estimate turned, rad.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis_turn_rad: Option<f64>,
+    /// Whether the axis was kept from the first estimate, whose view was more oblique (the
+    /// centre always comes from the closer view).
+    pub axis_from_first_estimate: bool,
+    /// What was done.
+    pub decision: LookDecision,
+    /// Why, when the closer estimate could not be used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}
+
 /// One target's record.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TargetReport {
@@ -277,8 +323,18 @@ pub struct TargetReport {
     pub reason: Option<String>,
     /// Dimensions.
     pub cavity: CavityReport,
-    /// The target in the base frame.
+    /// The target in the base frame, as the robot knew it (given, or perceived).
     pub target_base: TargetBase,
+    /// Simulation only: where the target really is; the verification is against it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truth_base: Option<TargetBase>,
+    /// How the target was perceived, when it was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<crate::pipeline::PerceptionRecord>,
+    /// Coarse to fine: the capture at the first view and what followed. The search,
+    /// candidates and motion fields then hold the final visit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second_look: Option<SecondLook>,
     /// The observation constraints applied.
     pub thresholds: Constraints,
     /// The state the target started from, rad.
@@ -297,9 +353,12 @@ pub struct TargetReport {
     /// What was executed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub executed: Option<MotionReport>,
-    /// Verification from the measured state.
+    /// Verification from the measured state (against the truth when the simulation knows it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verification: Option<Verification>,
+    /// With a truth: the verification against the perceived target (what the robot believed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verification_perceived: Option<Verification>,
     /// Time per stage.
     pub timings_s: StageTimings,
 }

@@ -6,10 +6,12 @@ use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand_distr::{Distribution, StandardNormal};
 
+use super::render::RenderScene;
 use crate::dispatch::{
-    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlatformInfo,
+    Capture, ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlatformInfo,
     TrackingStats, now_unix_s,
 };
+use crate::robot::{Chain, Intrinsics, Iso};
 
 /// What executes a checked plan: the simulated arm here; a real driver plugs in the same way.
 pub trait Driver: Send {
@@ -25,6 +27,26 @@ pub trait Driver: Send {
         publish: &mut dyn FnMut(JointState),
         cancelled: &dyn Fn() -> bool,
     ) -> ExecutionResult;
+
+    /// An eye-in-hand image at the current state with each target's masks.
+    ///
+    /// # Errors
+    /// Why there is no image (by default: no camera).
+    fn capture(&mut self) -> Result<Capture, String> {
+        Err("this platform has no camera".to_owned())
+    }
+}
+
+/// The simulated eye-in-hand camera: renders the true scene from the arm's measured state.
+pub struct SimCamera {
+    /// What the camera sees (the truth).
+    pub scene: RenderScene,
+    /// The chain, for the camera pose.
+    pub chain: Chain,
+    /// ᴱT_C.
+    pub tip_from_camera: Iso,
+    /// Intrinsics.
+    pub intrinsics: Intrinsics,
 }
 
 /// Tracking error model: measured = commanded + bias + N(0, σ²), per joint.
@@ -64,6 +86,8 @@ pub struct SimulatedArm {
     state: Vec<f64>,
     model: TrackingModel,
     rng: Xoshiro256PlusPlus,
+    camera: Option<SimCamera>,
+    captures: u64,
 }
 
 impl SimulatedArm {
@@ -74,7 +98,16 @@ impl SimulatedArm {
             state: start,
             rng: Xoshiro256PlusPlus::seed_from_u64(model.rng_seed),
             model,
+            camera: None,
+            captures: 0,
         }
+    }
+
+    /// The arm with a simulated camera.
+    #[must_use]
+    pub fn with_camera(mut self, camera: SimCamera) -> Self {
+        self.camera = Some(camera);
+        self
     }
 
     fn measure(&mut self, commanded: &[f64], with_bias: bool) -> Vec<f64> {
@@ -160,6 +193,37 @@ impl Driver for SimulatedArm {
             tracking: stats(worst, squares, samples),
             replayed: false,
         }
+    }
+
+    fn capture(&mut self) -> Result<Capture, String> {
+        self.render()
+    }
+}
+
+impl SimulatedArm {
+    fn render(&mut self) -> Result<Capture, String> {
+        let camera = self
+            .camera
+            .as_ref()
+            .ok_or("this simulated platform has no camera scene")?;
+        let pose = crate::observe::camera_fk(&camera.chain, &self.state, &camera.tip_from_camera);
+        let mut scene = camera.scene.clone();
+        scene.seed = scene.seed.wrapping_add(self.captures);
+        self.captures += 1;
+        let r = scene.render(&pose, &camera.intrinsics);
+        let masks = scene
+            .tubes
+            .iter()
+            .zip(r.body)
+            .zip(r.opening)
+            .map(|((t, b), o)| (t.id.clone(), b, o))
+            .collect();
+        Ok(Capture {
+            rgb: r.rgb,
+            masks,
+            joints: self.state.clone(),
+            intrinsics: camera.intrinsics,
+        })
     }
 }
 

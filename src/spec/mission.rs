@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 
 use super::common::{ObstacleSpec, PostureRef, RobotSpec};
 use super::platform::PlatformSpec;
-use super::settings::{BenchSpec, DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec};
+use super::settings::{
+    BenchSpec, DispatchSpec, ExecutionSpec, PerceptionSpec, PlannerSpec, SolverSpec,
+};
 use super::units::{Angle, Length};
 
 /// A mission: inspect the bottom of one or more cylindrical cavities with an eye-in-hand camera.
@@ -49,6 +51,9 @@ pub struct MissionSpec {
     /// How plans reach the platform.
     #[serde(default)]
     pub dispatch: DispatchSpec,
+    /// Perception settings (every gate and weight of the front end).
+    #[serde(default)]
+    pub perception: PerceptionSpec,
     /// Settings of `cylrun bench` (a benchmark spec may have no targets: it generates them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bench: Option<BenchSpec>,
@@ -80,6 +85,10 @@ pub struct TargetSpec {
     /// Whether the tube is added to the collision scene (default true).
     #[serde(default = "yes")]
     pub collide: bool,
+    /// Simulation only: where the cavity really is. The simulated camera renders it, and the
+    /// report verifies the achieved view against it, so perception error shows in the outcome.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truth: Option<PoseSourceSpec>,
 }
 
 fn yes() -> bool {
@@ -104,6 +113,37 @@ pub struct CavitySpec {
 pub enum SourceSpec {
     /// The opening centre and inward axis, given in a named frame.
     Pose(PoseSourceSpec),
+    /// Perceived from image and mask files taken at a named posture.
+    Perception(PerceptionSourceSpec),
+    /// Perceived from an image the platform captures at a named posture (the mission moves
+    /// there first; targets sharing a posture share the capture).
+    Capture(CaptureSourceSpec),
+}
+
+/// Perception from files.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PerceptionSourceSpec {
+    /// The RGB image (PNG), relative to the spec.
+    pub image: std::path::PathBuf,
+    /// The body mask (PNG), relative to the spec.
+    pub body_mask: std::path::PathBuf,
+    /// The opening (rim) mask (PNG), relative to the spec.
+    pub rim_mask: std::path::PathBuf,
+    /// The posture at which the image was taken.
+    pub posture: String,
+}
+
+/// A live capture.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureSourceSpec {
+    /// The posture to capture from.
+    pub posture: String,
+    /// Coarse to fine (beyond the paper): at the first view, capture again and perceive the
+    /// opening from close, then re-solve and move again if the closer estimate needs it.
+    #[serde(default = "yes")]
+    pub second_look: bool,
 }
 
 /// An opening given in the spec.

@@ -20,8 +20,8 @@ pub use diagnostic::{
 };
 pub use load::{Loaded, load_document, read_source};
 pub use mission::{
-    AcuitySpec, CavitySpec, FrameKind, GazeSpec, MissionSpec, ObservationSpec, PlatformRef,
-    PoseSourceSpec, SourceSpec, StandoffSpec, TargetSpec,
+    AcuitySpec, CaptureSourceSpec, CavitySpec, FrameKind, GazeSpec, MissionSpec, ObservationSpec,
+    PerceptionSourceSpec, PlatformRef, PoseSourceSpec, SourceSpec, StandoffSpec, TargetSpec,
 };
 pub use platform::{LimitsSpec, PlatformSpec};
 pub use schema::{
@@ -29,8 +29,9 @@ pub use schema::{
     schema_of,
 };
 pub use settings::{
-    BenchSpec, CavityDims, DispatchMode, DispatchSpec, ExecutionSpec, HardWeightsSpec, PlannerSpec,
-    QualityWeightsSpec, RefineMode, RefineSpec, SolverSpec, WeightsSpec,
+    BenchSpec, CavityDims, DispatchMode, DispatchSpec, ExecutionSpec, HardWeightsSpec,
+    PerceptionSpec, PlannerSpec, PoseModel, QualityWeightsSpec, RefineMode, RefineSpec, SolverSpec,
+    WeightsSpec,
 };
 pub use source_map::{Place, SourceMap, escape_segment};
 pub use units::{Angle, Length};

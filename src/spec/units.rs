@@ -58,6 +58,25 @@ macro_rules! quantity {
             }
         }
 
+        impl std::str::FromStr for $name {
+            type Err = String;
+            /// Parses `0.05` (SI) or a number with a unit, as on the command line.
+            fn from_str(text: &str) -> Result<Self, String> {
+                text.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .or_else(|| parse_with_unit(text, $units))
+                    .filter(|v| v.is_finite())
+                    .map($name)
+                    .ok_or_else(|| {
+                        format!(
+                            concat!("expected a ", $what, " such as `", $example, "` (units: {})"),
+                            $units.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                        )
+                    })
+            }
+        }
+
         impl Serialize for $name {
             fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
                 serializer.serialize_f64(self.0)

@@ -178,8 +178,14 @@ fn near(m: &Mission) -> Vec<f64> {
 }
 
 #[test]
-fn a_mission_runs_against_a_separate_agent_process() {
-    let agent = spawn_agent(&["--realtime", "0"]);
+fn a_perceived_mission_runs_against_a_separate_agent_process() {
+    // The agent's simulated camera renders the mission's true scene: images cross Zenoh.
+    let agent = spawn_agent(&[
+        "--realtime",
+        "0",
+        "--camera-scene",
+        "specs/astm_bottom.yaml",
+    ]);
     let dir = temp("remote");
     let out = run_bounded(
         &[
@@ -198,7 +204,20 @@ fn a_mission_runs_against_a_separate_agent_process() {
         stdout(&out),
         stderr(&out)
     );
-    assert_eq!(read_report(&dir).map(|r| r.summary.succeeded), Some(5));
+    let report = read_report(&dir).expect("report");
+    assert_eq!(report.summary.succeeded, 5);
+    for t in &report.targets {
+        let survey = t.perception.as_ref().expect("perceived");
+        assert_eq!(survey.source, "capture");
+        assert!(survey.estimate.is_some(), "{}", t.id);
+        let look = t.second_look.as_ref().expect("a second look");
+        assert!(look.perception.estimate.is_some(), "{}", t.id);
+        // The images that crossed Zenoh are on disk, as PNG.
+        for image in &survey.images {
+            let bytes = std::fs::read(image).expect("capture written");
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        }
+    }
     assert!(stderr(&out).contains(&format!("dispatch: Zenoh to {}", agent.endpoint)));
 }
 
@@ -218,7 +237,12 @@ fn no_agent_is_a_clear_error_with_exit_3() {
 
 #[test]
 fn an_agent_killed_mid_mission_fails_the_dispatch_and_keeps_the_report() {
-    let mut agent = spawn_agent(&["--realtime", "1"]);
+    let mut agent = spawn_agent(&[
+        "--realtime",
+        "1",
+        "--camera-scene",
+        "specs/astm_bottom.yaml",
+    ]);
     let dir = temp("killed");
     let spec = "specs/astm_bottom.yaml".to_owned();
     let out_dir = dir.display().to_string();

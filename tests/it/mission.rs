@@ -4,7 +4,8 @@ use std::path::{Path, PathBuf};
 
 use cylrun::collision::CollisionWorld;
 use cylrun::dispatch::{
-    AgentCore, DispatchFailure, ExecutionResult, ExecutionStatus, Executor, Plan,
+    AgentCore, CaptureRequest, CaptureResult, DispatchFailure, ExecutionResult, ExecutionStatus,
+    Executor, Plan,
 };
 use cylrun::mission::{Mission, load_mission};
 use cylrun::observe::{Target, camera_fk, observation_geometry, visibility_sampled};
@@ -15,7 +16,7 @@ use cylrun::plan::{Checker, PlannerSettings, plan_motion};
 use cylrun::platform::{Geometry, Obstacle};
 use cylrun::report::{Outcome, Report};
 use cylrun::robot::{Iso, load_chain};
-use cylrun::sim::{SimulatedArm, TrackingModel};
+use cylrun::sim::{SimCamera, SimulatedArm, TrackingModel};
 use nalgebra::{Point3, Unit, Vector3};
 
 use super::common::{at, cylrun, stderr, stdout};
@@ -40,7 +41,8 @@ fn agent(m: &Mission) -> AgentCore {
         platform_info(m),
         m.start.clone(),
         TrackingModel::from_spec(&m.execution, m.robot.chain.dof()),
-    );
+    )
+    .with_camera(SimCamera::for_mission(m));
     AgentCore::new(Box::new(arm))
 }
 
@@ -145,14 +147,20 @@ fn verification_is_recomputed_from_the_report_alone() {
     for t in &report.targets {
         let executed = t.executed.as_ref().expect("executed");
         let v = t.verification.as_ref().expect("verified");
+        // A perceived mission verifies against the simulation's truth.
+        let truth = t.truth_base.as_ref().expect("the simulation's truth");
+        let camera = camera_fk(&chain, &executed.achieved_joints_rad, &mount);
+        let axis = Unit::new_normalize(Vector3::from(truth.axis));
+        // The axis sign as the robot saw it: into the cavity, away from the camera.
+        let toward_camera =
+            (camera.translation.vector - Vector3::from(truth.opening_m)).dot(&axis) > 0.0;
         let target = Target {
-            opening: Vector3::from(t.target_base.opening_m),
-            axis: Unit::new_normalize(Vector3::from(t.target_base.axis)),
+            opening: Vector3::from(truth.opening_m),
+            axis: if toward_camera { -axis } else { axis },
             length: t.cavity.length_m,
             inner_radius: t.cavity.inner_radius_m,
             outer_radius: t.cavity.outer_radius_m,
         };
-        let camera = camera_fk(&chain, &executed.achieved_joints_rad, &mount);
         let g = observation_geometry(&camera, &target);
         assert!((g.axis_error - v.axis_error_rad).abs() < 1e-9, "{}", t.id);
         assert!((g.lateral_error - v.lateral_error_m).abs() < 1e-9);
@@ -192,7 +200,11 @@ fn scrub(value: &mut serde_json::Value) {
     match value {
         serde_json::Value::Object(map) => {
             map.retain(|k, _| {
-                !(k.ends_with("_s") || k == "timings_s" || k == "plan_id" || k == "search")
+                !(k.ends_with("_s")
+                    || k == "timings_s"
+                    || k == "plan_id"
+                    || k == "search"
+                    || k == "images")
             });
             map.values_mut().for_each(scrub);
         }
@@ -232,7 +244,7 @@ fn a_target_behind_a_wall_is_a_planning_failure_and_the_other_is_still_reported(
 
 #[test]
 fn a_best_candidate_in_collision_falls_through_to_the_next() {
-    let mut m = mission("specs/astm_bottom.yaml");
+    let mut m = mission("specs/astm_bottom_given.yaml");
     m.targets.truncate(1);
     m.survey = None;
     // Without the clearance term the search does not see the intruder: only the planner does.
@@ -285,7 +297,7 @@ fn recheck(m: &Mission, world: &CollisionWorld, waypoints: &[Vec<f64>]) {
 
 #[test]
 fn planned_paths_are_collision_free_at_ten_times_finer_resolution() {
-    let m = mission("specs/astm_bottom.yaml");
+    let m = mission("specs/astm_bottom_given.yaml");
     let scene = mission_scene(&m);
     let world = mission_world(&m, &scene).expect("world");
     // Iterations are the reproducible budget; a debug build on a busy machine must not hit the
@@ -344,7 +356,7 @@ fn planned_paths_are_collision_free_at_ten_times_finer_resolution() {
     // And the trajectories the main job executed.
     let dir = temp("recheck");
     let out = cylrun(&[
-        "specs/astm_bottom.yaml",
+        "specs/astm_bottom_given.yaml",
         "--out",
         &dir.display().to_string(),
     ]);
@@ -401,19 +413,17 @@ fn a_plan_beyond_the_velocity_limits_is_refused_and_nothing_moves() {
     assert_eq!(core.state(), before);
 }
 
-/// Executes through the agent, but the `fail_at`-th plan never reaches it.
+/// Executes through the agent, but the first plan for target `fail_for` never reaches it.
 struct Flaky {
     agent: AgentCore,
-    plans: usize,
-    fail_at: usize,
+    fail_for: &'static str,
     dir: PathBuf,
     seen_partial: Option<Report>,
 }
 
 impl Executor for Flaky {
     fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
-        self.plans += 1;
-        if self.plans == self.fail_at {
+        if plan.target_id == self.fail_for && self.seen_partial.is_none() {
             self.seen_partial = Some(read_report(&self.dir));
             return Err(DispatchFailure {
                 message: "link down".to_owned(),
@@ -421,17 +431,19 @@ impl Executor for Flaky {
         }
         self.agent.execute(plan)
     }
+
+    fn capture(&mut self, request: &CaptureRequest) -> Result<CaptureResult, DispatchFailure> {
+        Ok(self.agent.capture(request))
+    }
 }
 
 #[test]
 fn a_dispatch_failure_at_one_target_keeps_every_other_target() {
     let m = mission("specs/astm_bottom.yaml");
     let dir = temp("flaky");
-    // Plan 1 is the survey, plan 2 pipe_1, plan 3 pipe_2.
     let mut flaky = Flaky {
         agent: agent(&m),
-        plans: 0,
-        fail_at: 3,
+        fail_for: "pipe_2",
         dir: dir.clone(),
         seen_partial: None,
     };

@@ -24,7 +24,7 @@ fn start(m: &Mission) -> Vec<f64> {
 
 #[test]
 fn a_reachable_target_yields_candidates_inside_the_observation_region() {
-    let m = mission("specs/astm_bottom.yaml");
+    let m = mission("specs/astm_bottom_given.yaml");
     let q0 = start(&m);
     for (i, task) in m.targets.iter().enumerate() {
         let graph = graph_for(&m, i, task.known_target().expect("pose"), &q0);
@@ -86,7 +86,7 @@ fn an_unreachable_target_is_a_no_feasible_view_outcome_with_violated_terms() {
 
 #[test]
 fn search_results_are_identical_on_one_and_two_threads() {
-    let m = mission("specs/astm_bottom.yaml");
+    let m = mission("specs/astm_bottom_given.yaml");
     let q0 = start(&m);
     let graph = graph_for(&m, 0, m.targets[0].known_target().expect("pose"), &q0);
     let settings = SearchSettings::from(&m.solver);
@@ -106,7 +106,7 @@ fn search_results_are_identical_on_one_and_two_threads() {
 
 #[test]
 fn refinement_never_worsens_the_lexicographic_cost() {
-    let m = mission("specs/astm_bottom.yaml");
+    let m = mission("specs/astm_bottom_given.yaml");
     let q0 = start(&m);
     for mode in [RefineMode::Quality, RefineMode::Robust] {
         let settings = RefineSettings {
@@ -148,7 +148,7 @@ fn refinement_never_worsens_the_lexicographic_cost() {
 
 #[test]
 fn robust_refinement_strictly_increases_the_smallest_slack() {
-    let m = mission("specs/astm_bottom.yaml");
+    let m = mission("specs/astm_bottom_given.yaml");
     let q0 = start(&m);
     let task = &m.targets[2];
     let graph = graph_for(&m, 2, task.known_target().expect("pose"), &q0);
@@ -207,7 +207,7 @@ fn optional_clearance_and_acuity_terms_hold_at_the_candidates() {
 
 #[test]
 fn solve_prints_candidates_for_all_five_pipes() {
-    let out = super::common::cylrun(&["solve", "specs/astm_bottom.yaml"]);
+    let out = super::common::cylrun(&["solve", "specs/astm_bottom_given.yaml"]);
     let text = super::common::stdout(&out);
     assert_eq!(out.status.code(), Some(0), "{text}");
     for id in ["pipe_1", "pipe_2", "pipe_3", "pipe_4", "pipe_5"] {
@@ -215,7 +215,7 @@ fn solve_prints_candidates_for_all_five_pipes() {
     }
     let json = super::common::cylrun(&[
         "solve",
-        "specs/astm_bottom.yaml",
+        "specs/astm_bottom_given.yaml",
         "--target",
         "pipe_4",
         "--json",

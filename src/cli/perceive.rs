@@ -1,0 +1,230 @@
+//! `cylrun perceive`: the RGB front end on one image and its two masks, with the estimate,
+//! both hypotheses and their scores, and debug overlays.
+
+use std::path::{Path, PathBuf};
+
+use super::Exit;
+use crate::perceive::{Estimate, Inputs, band_overlay, estimate_overlay, find_rim, perceive};
+use crate::robot::Intrinsics;
+use crate::spec::{Length, PerceptionSpec};
+
+/// Arguments of `cylrun perceive`.
+#[derive(Debug, clap::Args)]
+pub struct PerceiveArgs {
+    /// The colour image (PNG).
+    #[arg(long)]
+    pub image: PathBuf,
+    /// The cylinder body mask (PNG, nonzero inside).
+    #[arg(long)]
+    pub body_mask: PathBuf,
+    /// The opening (rim) mask (PNG, nonzero inside).
+    #[arg(long)]
+    pub rim_mask: PathBuf,
+    /// The camera intrinsics (JSON or YAML: width, height, fx, fy, cx, cy), e.g. the
+    /// `camera.json` that `cylrun render` writes.
+    #[arg(long)]
+    pub camera: PathBuf,
+    /// The opening's (inner) diameter D, e.g. `50mm`.
+    #[arg(long)]
+    pub diameter: Length,
+    /// The tube's outer diameter, for the side-line gates (default 1.2 D).
+    #[arg(long)]
+    pub outer_diameter: Option<Length>,
+    /// Perception settings (YAML, the mission's `perception` section); defaults otherwise.
+    #[arg(long)]
+    pub settings: Option<PathBuf>,
+    /// Print the estimate as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Write overlays (band.png, estimate.png) to this folder.
+    #[arg(long)]
+    pub debug: Option<PathBuf>,
+}
+
+fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read the {what} `{}`: {e}", path.display()))?;
+    serde_saphyr::from_str(&text)
+        .map_err(|e| format!("the {what} `{}` is invalid: {e}", path.display()))
+}
+
+fn check_camera(k: &Intrinsics, path: &Path) -> Result<(), String> {
+    let values = [k.fx, k.fy, k.cx, k.cy];
+    if k.width == 0
+        || k.height == 0
+        || values.iter().any(|v| !v.is_finite())
+        || k.fx <= 0.0
+        || k.fy <= 0.0
+    {
+        return Err(format!(
+            "the camera `{}` needs a nonzero size and finite, positive focal lengths",
+            path.display()
+        ));
+    }
+    Ok(())
+}
+
+fn print_human(e: &Estimate) {
+    let el = &e.ellipse;
+    println!(
+        "ellipse      centre ({:.1}, {:.1}) px, axes {:.1} × {:.1} px, angle {:.1}°, score {:.2}",
+        el.u,
+        el.v,
+        el.major,
+        el.minor,
+        el.angle.to_degrees(),
+        e.ellipse_score
+    );
+    println!(
+        "geometry     Z_e {:.3} m, ρ {:.3}, τ {:.1}°",
+        e.geometry.depth_m,
+        e.geometry.ratio,
+        e.geometry.inclination_rad.to_degrees()
+    );
+    for (i, h) in e.hypotheses.iter().enumerate() {
+        let c = h.pose.opening_camera_m;
+        let a = h.pose.axis_camera;
+        println!(
+            "{} s = {:+}   C [{:.4}, {:.4}, {:.4}] m, a [{:.3}, {:.3}, {:.3}], S_rgb {:.3}, S_side {}, score {:.3}",
+            if i == e.chosen {
+                "chosen  "
+            } else {
+                "rejected"
+            },
+            h.pose.sign,
+            c[0],
+            c[1],
+            c[2],
+            a[0],
+            a[1],
+            a[2],
+            h.s_rgb,
+            h.s_side.map_or("-".to_owned(), |v| format!("{v:.3}")),
+            h.score
+        );
+    }
+    println!(
+        "decided by   {} (Q_side {:.2}), confidence {:.2}",
+        e.cue, e.side_quality, e.confidence
+    );
+    for w in &e.warnings {
+        println!("warning      {w}");
+    }
+}
+
+fn write_debug(
+    dir: &Path,
+    inputs: &Inputs,
+    estimate: Option<&Estimate>,
+    s: &PerceptionSpec,
+) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
+    let mut written = Vec::new();
+    let gray = image::DynamicImage::ImageRgb8(inputs.rgb.clone()).to_luma8();
+    if let Some(rim) = find_rim(&gray, &inputs.opening, s) {
+        let path = dir.join("band.png");
+        band_overlay(inputs, &rim, s)
+            .save(&path)
+            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+        written.push(path);
+    }
+    if let Some(e) = estimate {
+        let path = dir.join("estimate.png");
+        estimate_overlay(inputs, e)
+            .save(&path)
+            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Runs `cylrun perceive`.
+pub fn run(args: &PerceiveArgs) -> Exit {
+    let setup = || -> Result<(Intrinsics, PerceptionSpec), String> {
+        let k: Intrinsics = read_yaml(&args.camera, "camera")?;
+        check_camera(&k, &args.camera)?;
+        let s = args
+            .settings
+            .as_deref()
+            .map_or(Ok(PerceptionSpec::default()), |p| {
+                read_yaml(p, "perception settings")
+            })?;
+        if let Some((field, what)) = s.problems().into_iter().next() {
+            return Err(format!("perception setting {field}: {what}"));
+        }
+        let d = args.diameter.si();
+        if d <= 0.0 {
+            return Err(format!("--diameter must be positive, got {d} m"));
+        }
+        if let Some(outer) = args.outer_diameter
+            && outer.si() <= d
+        {
+            return Err(format!(
+                "--outer-diameter ({} m) must exceed --diameter ({d} m)",
+                outer.si()
+            ));
+        }
+        Ok((k, s))
+    };
+    let (k, s) = match setup() {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("cylrun: {e}");
+            return Exit::InvalidInput;
+        }
+    };
+    let inputs = match Inputs::read(&args.image, &args.body_mask, &args.rim_mask) {
+        Ok(i) => i,
+        Err(e) => {
+            eprintln!("cylrun: {e}");
+            return Exit::InvalidInput;
+        }
+    };
+    if inputs.rgb.dimensions() != (k.width, k.height) {
+        eprintln!(
+            "cylrun: the image is {}×{} but the camera `{}` is {}×{}",
+            inputs.rgb.width(),
+            inputs.rgb.height(),
+            args.camera.display(),
+            k.width,
+            k.height
+        );
+        return Exit::InvalidInput;
+    }
+    let d = args.diameter.si();
+    let ratio = args.outer_diameter.map_or(1.2, |o| o.si() / d);
+    let result = perceive(&inputs, &k, d, ratio, &s);
+    if let Some(dir) = &args.debug {
+        match write_debug(dir, &inputs, result.as_ref().ok(), &s) {
+            Ok(paths) => {
+                for p in paths {
+                    eprintln!("wrote {}", p.display());
+                }
+            }
+            Err(e) => eprintln!("cylrun: {e}"),
+        }
+    }
+    match result {
+        Ok(e) => {
+            if args.json {
+                match serde_json::to_string_pretty(&e) {
+                    Ok(text) => println!("{text}"),
+                    Err(err) => {
+                        eprintln!("cylrun: {err}");
+                        return Exit::Internal;
+                    }
+                }
+            } else {
+                print_human(&e);
+            }
+            Exit::Success
+        }
+        Err(failure) => {
+            if args.json {
+                println!("{}", serde_json::json!({ "failure": failure }));
+            }
+            eprintln!("cylrun: perception failed: {failure}");
+            Exit::TargetFailed
+        }
+    }
+}

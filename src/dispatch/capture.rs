@@ -1,0 +1,168 @@
+//! Capture messages: the runner asks the platform for an eye-in-hand image at its current
+//! state; the answer carries the image, each target's body and rim masks (from the platform's
+//! segmenter), the joint state it was taken at and the intrinsics. PNGs travel base64-encoded.
+
+use base64::Engine;
+use base64::engine::general_purpose::STANDARD;
+use image::{GrayImage, ImageFormat, RgbImage};
+use serde::{Deserialize, Serialize};
+
+use super::messages::PROTOCOL_VERSION;
+use crate::robot::Intrinsics;
+
+/// A request for an image.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureRequest {
+    /// Protocol version (1).
+    pub protocol: u32,
+    /// Identifies the request.
+    pub request_id: String,
+}
+
+/// How a capture went.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CaptureStatus {
+    /// An image came back.
+    Captured,
+    /// The platform has no camera (or no segmenter).
+    Unavailable,
+    /// A plan is executing; capture after it ends.
+    Busy,
+}
+
+/// One target's masks, as PNG bytes in base64.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct CaptureMask {
+    /// Target id.
+    pub target_id: String,
+    /// Body mask PNG, base64.
+    pub body_png: String,
+    /// Rim (opening) mask PNG, base64.
+    pub rim_png: String,
+}
+
+/// The answer to a capture request.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureResult {
+    /// Protocol version (1).
+    pub protocol: u32,
+    /// The request answered.
+    pub request_id: String,
+    /// How it went.
+    pub status: CaptureStatus,
+    /// Why, when not captured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+    /// The measured joint state the image was taken at, rad.
+    pub joints_rad: Vec<f64>,
+    /// Seconds since the Unix epoch.
+    pub stamp_unix_s: f64,
+    /// Intrinsics of the image.
+    pub intrinsics: Option<Intrinsics>,
+    /// The RGB image PNG, base64.
+    #[serde(default)]
+    pub image_png: String,
+    /// Masks per target.
+    #[serde(default)]
+    pub masks: Vec<CaptureMask>,
+}
+
+/// What a driver's camera returns: the image, masks per target, the state.
+pub struct Capture {
+    /// Image.
+    pub rgb: RgbImage,
+    /// Per target: id, body mask, rim mask.
+    pub masks: Vec<(String, GrayImage, GrayImage)>,
+    /// Joint state at capture.
+    pub joints: Vec<f64>,
+    /// Intrinsics.
+    pub intrinsics: Intrinsics,
+}
+
+fn encode_rgb(img: &RgbImage) -> String {
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    if img.write_to(&mut bytes, ImageFormat::Png).is_err() {
+        return String::new();
+    }
+    STANDARD.encode(bytes.into_inner())
+}
+
+fn encode_gray(img: &GrayImage) -> String {
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    if img.write_to(&mut bytes, ImageFormat::Png).is_err() {
+        return String::new();
+    }
+    STANDARD.encode(bytes.into_inner())
+}
+
+impl CaptureResult {
+    /// The message for a capture.
+    pub fn captured(request_id: &str, c: &Capture) -> Self {
+        Self {
+            protocol: PROTOCOL_VERSION,
+            request_id: request_id.to_owned(),
+            status: CaptureStatus::Captured,
+            message: None,
+            joints_rad: c.joints.clone(),
+            stamp_unix_s: super::messages::now_unix_s(),
+            intrinsics: Some(c.intrinsics),
+            image_png: encode_rgb(&c.rgb),
+            masks: c
+                .masks
+                .iter()
+                .map(|(id, body, rim)| CaptureMask {
+                    target_id: id.clone(),
+                    body_png: encode_gray(body),
+                    rim_png: encode_gray(rim),
+                })
+                .collect(),
+        }
+    }
+
+    /// A non-capture answer.
+    pub fn refused(
+        request_id: &str,
+        status: CaptureStatus,
+        message: String,
+        joints: Vec<f64>,
+    ) -> Self {
+        Self {
+            protocol: PROTOCOL_VERSION,
+            request_id: request_id.to_owned(),
+            status,
+            message: Some(message),
+            joints_rad: joints,
+            stamp_unix_s: super::messages::now_unix_s(),
+            intrinsics: None,
+            image_png: String::new(),
+            masks: Vec::new(),
+        }
+    }
+
+    /// Decodes the image and the masks of `target_id`.
+    ///
+    /// # Errors
+    /// A message when a PNG is missing or cannot be decoded.
+    pub fn decode(&self, target_id: &str) -> Result<(RgbImage, GrayImage, GrayImage), String> {
+        let png = |b64: &str, what: &str| -> Result<image::DynamicImage, String> {
+            let bytes = STANDARD
+                .decode(b64)
+                .map_err(|e| format!("{what}: not base64: {e}"))?;
+            image::load_from_memory_with_format(&bytes, ImageFormat::Png)
+                .map_err(|e| format!("{what}: {e}"))
+        };
+        let mask = self
+            .masks
+            .iter()
+            .find(|m| m.target_id == target_id)
+            .ok_or_else(|| format!("the capture has no masks for `{target_id}`"))?;
+        Ok((
+            png(&self.image_png, "image")?.to_rgb8(),
+            png(&mask.body_png, "body mask")?.to_luma8(),
+            png(&mask.rim_png, "rim mask")?.to_luma8(),
+        ))
+    }
+}

@@ -1,0 +1,69 @@
+//! The render scene of a mission: the true tubes (a simulation's truth, else the given poses)
+//! and the platform's and fixture's boxes, lit from above and by a headlight at the camera.
+
+use nalgebra::Vector3;
+
+use super::SimCamera;
+use super::render::{RenderBox, RenderScene, RenderTube};
+use crate::mission::Mission;
+use crate::platform::Geometry;
+
+/// What the simulated camera of a mission sees. Obstacles other than boxes (the A2's legs)
+/// are not drawn: they stay below the camera's views.
+pub fn scene_from_mission(mission: &Mission, seed: u64) -> RenderScene {
+    let tubes = mission
+        .targets
+        .iter()
+        .enumerate()
+        .filter_map(|(k, task)| {
+            let t = task.true_target()?;
+            Some(RenderTube {
+                id: task.id.clone(),
+                base_from_tube: t.frame(),
+                inner: t.inner_radius,
+                outer: t.outer_radius,
+                length: t.length,
+                gap_angle: 1.3 * k as f64,
+            })
+        })
+        .collect();
+    let boxes = mission
+        .platform
+        .scene
+        .iter()
+        .filter_map(|o| match o.geometry {
+            Geometry::Box { size_m } => Some(RenderBox {
+                base_from_box: o.base_from_shape,
+                half: Vector3::from(size_m) / 2.0,
+                colour: if size_m[0] > 0.5 && size_m[1] > 0.5 {
+                    [0.78, 0.74, 0.66]
+                } else {
+                    [0.55, 0.57, 0.6]
+                },
+            }),
+            _ => None,
+        })
+        .collect();
+    let world_up = mission.platform.world_from_base.inverse().rotation * Vector3::z();
+    RenderScene {
+        tubes,
+        boxes,
+        light: Vector3::new(0.2, 0.3, 0.0) + world_up * 1.2,
+        headlight: 0.5,
+        noise: 2.0,
+        blur: 0.0,
+        seed,
+    }
+}
+
+impl SimCamera {
+    /// The simulated camera of a mission's platform: renders the mission's true scene.
+    pub fn for_mission(mission: &Mission) -> Self {
+        Self {
+            scene: scene_from_mission(mission, mission.execution.rng_seed),
+            chain: mission.robot.chain.clone(),
+            tip_from_camera: mission.robot.tip_from_camera,
+            intrinsics: mission.robot.intrinsics,
+        }
+    }
+}
