@@ -10,6 +10,7 @@
 mod aggregate;
 mod generate;
 pub mod output;
+pub mod perception;
 mod strategies;
 mod trial;
 

@@ -3,6 +3,7 @@
 
 mod agent;
 mod bench;
+mod bench_perception;
 mod dispatch;
 mod perceive;
 mod render;
@@ -114,6 +115,21 @@ pub enum Command {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Measure perception against ground truth on rendered views with degraded masks.
+    BenchPerception {
+        /// Views to render.
+        #[arg(long, default_value_t = 140)]
+        n: usize,
+        /// Seed of the views.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder.
+        #[arg(long, default_value = "reports/bench_perception")]
+        out: PathBuf,
+        /// Worker threads (default: the machine's cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Render the simulated camera's view of a target at a posture (image, masks, truth).
     Render {
         /// The mission.
@@ -191,6 +207,9 @@ pub fn main() -> Exit {
         ),
         (Some(Command::Agent(args)), _) => agent::run(&args),
         (Some(Command::Perceive(args)), _) => perceive::run(&args),
+        (Some(Command::BenchPerception { n, seed, out, jobs }), _) => {
+            bench_perception::run(n, seed, &out, jobs)
+        }
         (
             Some(Command::Render {
                 spec,

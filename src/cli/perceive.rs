@@ -117,11 +117,12 @@ fn write_debug(
     inputs: &Inputs,
     estimate: Option<&Estimate>,
     s: &PerceptionSpec,
+    ratio: f64,
 ) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
     let mut written = Vec::new();
     let gray = image::DynamicImage::ImageRgb8(inputs.rgb.clone()).to_luma8();
-    if let Some(rim) = find_rim(&gray, &inputs.opening, s) {
+    if let Some(rim) = find_rim(&gray, &inputs.opening, s, ratio) {
         let path = dir.join("band.png");
         band_overlay(inputs, &rim, s)
             .save(&path)
@@ -195,7 +196,7 @@ pub fn run(args: &PerceiveArgs) -> Exit {
     let ratio = args.outer_diameter.map_or(1.2, |o| o.si() / d);
     let result = perceive(&inputs, &k, d, ratio, &s);
     if let Some(dir) = &args.debug {
-        match write_debug(dir, &inputs, result.as_ref().ok(), &s) {
+        match write_debug(dir, &inputs, result.as_ref().ok(), &s, ratio) {
             Ok(paths) => {
                 for p in paths {
                     eprintln!("wrote {}", p.display());

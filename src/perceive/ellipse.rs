@@ -99,6 +99,19 @@ impl Ellipse {
         Matrix3::new(qa, qb, d, qb, qc, e, d, e, f)
     }
 
+    /// The conic coefficients of [`Ellipse::matrix`].
+    pub fn conic(&self) -> Conic {
+        let m = self.matrix();
+        Conic([
+            m[(0, 0)],
+            2.0 * m[(0, 1)],
+            m[(1, 1)],
+            2.0 * m[(0, 2)],
+            2.0 * m[(1, 2)],
+            m[(2, 2)],
+        ])
+    }
+
     /// ρ = B/A.
     pub fn ratio(&self) -> f64 {
         self.minor / self.major

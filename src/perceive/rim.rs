@@ -243,8 +243,57 @@ fn outermost(points: &[(f64, f64)], centre: (f64, f64), diameter: f64) -> Vec<(f
     best.into_iter().flatten().map(|(_, p)| p).collect()
 }
 
-/// Finds the rim ellipse in `gray` with the opening mask `mask`.
-pub fn find_rim(gray: &GrayImage, mask: &GrayImage, s: &PerceptionSpec) -> Option<Rim> {
+/// The outermost edges may be the rim's outer boundary (a dilated mask moves the band out to
+/// it): when the ellipse shrunk by the wall's outer/inner ratio also has edges and fits the
+/// mask better, the lip is that inner ellipse.
+fn lip_inside(
+    scorer: &Scorer<'_>,
+    points: &[(f64, f64)],
+    e: Ellipse,
+    score: f64,
+    outer_over_inner: f64,
+) -> (Ellipse, f64) {
+    if outer_over_inner <= 1.0 {
+        return (e, score);
+    }
+    let inner = Ellipse {
+        major: e.major / outer_over_inner,
+        minor: e.minor / outer_over_inner,
+        ..e
+    };
+    let samples = 72;
+    let supported = (0..samples)
+        .filter(|&k| {
+            let (x, y) = inner.point(std::f64::consts::TAU * f64::from(k) / f64::from(samples));
+            scorer.near_edge(x, y)
+        })
+        .count();
+    if 2 * supported < samples as usize || scorer.iou(&inner) <= scorer.iou(&e) {
+        return (e, score);
+    }
+    let conic = inner.conic();
+    let near: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|p| conic.sampson(p.0, p.1) < scorer.s.inlier_px)
+        .collect();
+    match fit_ellipse(&near) {
+        Some((refit, refit_conic)) => {
+            let refit_score = scorer.score(&refit, &refit_conic, &near);
+            (refit, refit_score)
+        }
+        None => (e, score),
+    }
+}
+
+/// Finds the rim ellipse in `gray` with the opening mask `mask` (`outer_over_inner`: the wall's
+/// outer/inner diameter ratio; 1 when unknown).
+pub fn find_rim(
+    gray: &GrayImage,
+    mask: &GrayImage,
+    s: &PerceptionSpec,
+    outer_over_inner: f64,
+) -> Option<Rim> {
     let refined = refine_mask(mask, s.mask_cleanup_px);
     let (cx, cy, area) = mask_stats(&refined);
     if area == 0 {
@@ -266,7 +315,8 @@ pub fn find_rim(gray: &GrayImage, mask: &GrayImage, s: &PerceptionSpec) -> Optio
             points.push((f64::from(x), f64::from(y)));
         }
     }
-    let mut points = outermost(&subpixel(gray, &points), (cx, cy), diameter);
+    let all_points = subpixel(gray, &points);
+    let mut points = outermost(&all_points, (cx, cy), diameter);
     // Without edges (a blurred image) the band's mask boundary still carries the rim.
     if points.len() < 6 {
         let e = erode(&refined, Norm::LInf, 1);
@@ -342,6 +392,7 @@ pub fn find_rim(gray: &GrayImage, mask: &GrayImage, s: &PerceptionSpec) -> Optio
         }
         None => (e, score),
     };
+    let (ellipse, score) = lip_inside(&scorer, &all_points, ellipse, score, outer_over_inner);
     Some(Rim {
         ellipse,
         score,

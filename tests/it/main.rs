@@ -5,5 +5,6 @@ mod common;
 mod dispatch;
 mod fk;
 mod mission;
+mod perception;
 mod solver;
 mod specs;

@@ -1,0 +1,79 @@
+//! `cylrun bench-perception`: the RGB front end against ground truth on rendered views with
+//! realistic mask degradations, against a naive baseline and the paper's formulas.
+
+use std::io::IsTerminal;
+use std::path::Path;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::Exit;
+use crate::bench::perception::{markdown, rows, run_perception_bench};
+use crate::report::write_atomic;
+use crate::robot::Intrinsics;
+
+/// Runs `n` views from `seed` and writes the tables and records to `out`.
+pub fn run(n: usize, seed: u64, out: &Path, jobs: Option<usize>) -> Exit {
+    if n == 0 {
+        eprintln!("cylrun: --n must be at least 1");
+        return Exit::InvalidInput;
+    }
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let k = Intrinsics::default();
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = ProgressBar::new(n as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} views · {elapsed} · eta {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let tick = || {
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
+    };
+    let bench = match run_perception_bench(n, seed, &k, jobs, &tick) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("cylrun: {e}");
+            return Exit::Internal;
+        }
+    };
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let text = markdown(&bench.records, n, seed);
+    print!("{text}");
+    let (by_tilt, by_degradation) = rows(&bench.records);
+    let json = serde_json::json!({
+        "cylrun_version": env!("CARGO_PKG_VERSION"),
+        "views": n,
+        "seed": seed,
+        "camera": k,
+        "jobs": jobs,
+        "wall_s": bench.wall_s,
+        "by_tilt": by_tilt,
+        "by_degradation": by_degradation,
+        "view_list": bench.views,
+        "records": bench.records,
+    });
+    let write = || -> std::io::Result<()> {
+        write_atomic(&out.join("bench_perception.md"), text.as_bytes())?;
+        let bytes = serde_json::to_vec_pretty(&json).map_err(std::io::Error::other)?;
+        write_atomic(&out.join("bench_perception.json"), &bytes)
+    };
+    match write() {
+        Ok(()) => {
+            eprintln!(
+                "{n} views in {:.1} s on {jobs} threads; wrote {}/bench_perception.{{md,json}}",
+                bench.wall_s,
+                out.display()
+            );
+            Exit::Success
+        }
+        Err(e) => {
+            eprintln!("cylrun: cannot write {}: {e}", out.display());
+            Exit::Internal
+        }
+    }
+}

@@ -1,0 +1,272 @@
+//! The RGB front end (§III-C) on rendered views, its CLI on files, its failures, and the
+//! perception benchmark's determinism.
+
+use std::path::{Path, PathBuf};
+
+use cylrun::bench::perception::{
+    Degradation, Method, Record, evaluate, run_perception_bench, views,
+};
+use cylrun::perceive::Inputs;
+use cylrun::report::{Outcome, Report};
+use cylrun::robot::Intrinsics;
+use image::{GrayImage, Luma, Rgb, RgbImage};
+
+use super::common::{at, cylrun, stderr, stdout};
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cylrun-perception-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
+/// Clean masks, tilts of 15° and more: the views of the benchmark's seed 1, undegraded.
+fn clean_oblique_records(method: Method) -> Vec<Record> {
+    let k = Intrinsics::default();
+    views(60, 1, &k)
+        .into_iter()
+        .filter(|v| v.tilt_rad.to_degrees() >= 15.0)
+        .take(24)
+        .map(|view| {
+            let (rendered, truth) = view.render(&k);
+            let inputs = Inputs {
+                rgb: rendered.rgb,
+                body: rendered.body[0].clone(),
+                opening: rendered.opening[0].clone(),
+            };
+            evaluate(&view, &inputs, &k, &truth, method)
+        })
+        .collect()
+}
+
+#[test]
+fn on_clean_oblique_views_the_estimate_is_within_millimetres_and_degrees_and_beats_the_naive_fit() {
+    let ours = clean_oblique_records(Method::Cylrun);
+    let naive = clean_oblique_records(Method::Naive);
+    assert_eq!(ours.len(), 24);
+    let failures: Vec<_> = ours.iter().filter_map(|r| r.failure.clone()).collect();
+    assert!(failures.len() <= 1, "failures: {failures:?}");
+
+    let centre = |rs: &[Record]| median(rs.iter().filter_map(|r| r.centre_error_m).collect());
+    let axis = |rs: &[Record]| median(rs.iter().filter_map(|r| r.axis_error_rad).collect());
+    let (c, a) = (centre(&ours), axis(&ours));
+    assert!(c < 0.005, "median centre error {:.1} mm", c * 1e3);
+    assert!(
+        a < 3f64.to_radians(),
+        "median axis error {:.2}°",
+        a.to_degrees()
+    );
+
+    let signs: Vec<bool> = ours.iter().filter_map(|r| r.sign_correct).collect();
+    let right = signs.iter().filter(|&&s| s).count();
+    assert!(
+        right * 10 >= signs.len() * 8,
+        "sign right on {right}/{}",
+        signs.len()
+    );
+
+    assert!(
+        c < centre(&naive),
+        "centre {:.1} mm vs naive {:.1} mm",
+        c * 1e3,
+        centre(&naive) * 1e3
+    );
+    assert!(
+        a < axis(&naive),
+        "axis {:.2}° vs naive {:.2}°",
+        a.to_degrees(),
+        axis(&naive).to_degrees()
+    );
+}
+
+#[test]
+fn the_perception_benchmark_gives_the_same_records_for_any_number_of_threads() {
+    let k = Intrinsics::default();
+    let strip = |jobs| {
+        let bench = run_perception_bench(7, 5, &k, jobs, &|| {}).expect("bench runs");
+        bench
+            .records
+            .into_iter()
+            .map(|r| Record {
+                runtime_s: 0.0,
+                ..r
+            })
+            .collect::<Vec<_>>()
+    };
+    let one = strip(1);
+    assert_eq!(one.len(), 7 * Method::ALL.len());
+    // Seven views cover every degradation once.
+    let kinds: std::collections::BTreeSet<_> = one.iter().map(|r| r.degradation.name()).collect();
+    assert_eq!(kinds.len(), 7, "{kinds:?}");
+    assert!(one.iter().any(|r| r.degradation == Degradation::Clean));
+    assert_eq!(one, strip(2));
+}
+
+const FIXTURE: &str = "tests/fixtures/perception/pipe_3";
+
+fn perceive_args<'a>(dir: &'a str, image: &'a str, body: &'a str, rim: &'a str) -> Vec<String> {
+    let at = |f: &str| format!("{dir}/{f}");
+    vec![
+        "perceive".into(),
+        "--image".into(),
+        at(image),
+        "--body-mask".into(),
+        at(body),
+        "--rim-mask".into(),
+        at(rim),
+        "--camera".into(),
+        format!("{FIXTURE}/camera.json"),
+        "--diameter".into(),
+        "50mm".into(),
+    ]
+}
+
+fn run(args: &[String]) -> std::process::Output {
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    cylrun(&refs)
+}
+
+#[test]
+fn perceive_on_rendered_files_finds_the_opening_and_writes_overlays() {
+    let debug = temp("debug");
+    let mut args = perceive_args(FIXTURE, "image.png", "body_mask.png", "rim_mask.png");
+    args.extend(["--outer-diameter".into(), "60mm".into(), "--json".into()]);
+    args.extend(["--debug".into(), debug.display().to_string()]);
+    let out = run(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let estimate: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON estimate");
+    let truth: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(at(&format!("{FIXTURE}/truth.json"))).expect("truth"),
+    )
+    .expect("truth parses");
+    let vector = |v: &serde_json::Value| -> nalgebra::Vector3<f64> {
+        let xs: Vec<f64> = v
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        nalgebra::Vector3::new(xs[0], xs[1], xs[2])
+    };
+    let centre =
+        (vector(&estimate["opening_camera_m"]) - vector(&truth["opening_camera_m"])).norm();
+    let axis = vector(&estimate["axis_camera"]).angle(&vector(&truth["axis_camera"]));
+    assert!(centre < 0.005, "centre off by {:.1} mm", centre * 1e3);
+    assert!(
+        axis < 3f64.to_radians(),
+        "axis off by {:.2}° (sign included)",
+        axis.to_degrees()
+    );
+    assert_eq!(estimate["hypotheses"].as_array().map(Vec::len), Some(2));
+    for overlay in ["band.png", "estimate.png"] {
+        let img = image::open(debug.join(overlay)).unwrap_or_else(|e| panic!("{overlay}: {e}"));
+        assert_eq!((img.width(), img.height()), (640, 480));
+    }
+}
+
+/// Writes an RGB image and two masks of the given sizes; `opening` decides the rim mask.
+fn write_inputs(
+    dir: &Path,
+    size: (u32, u32),
+    mask_size: (u32, u32),
+    opening: impl Fn(u32, u32) -> bool,
+) {
+    RgbImage::from_pixel(size.0, size.1, Rgb([90, 90, 90]))
+        .save(dir.join("image.png"))
+        .expect("image");
+    let mask = GrayImage::from_fn(mask_size.0, mask_size.1, |x, y| {
+        Luma([if opening(x, y) { 255 } else { 0 }])
+    });
+    mask.save(dir.join("body.png")).expect("body");
+    mask.save(dir.join("rim.png")).expect("rim");
+}
+
+fn failure_of(dir: &Path) -> (Option<i32>, String) {
+    let d = dir.display().to_string();
+    let out = run(&perceive_args(&d, "image.png", "body.png", "rim.png"));
+    (
+        out.status.code(),
+        format!("{}{}", stdout(&out), stderr(&out)),
+    )
+}
+
+#[test]
+fn degenerate_inputs_are_clear_errors() {
+    let full = (640, 480);
+    type Case = (
+        &'static str,
+        (u32, u32),
+        (u32, u32),
+        fn(u32, u32) -> bool,
+        &'static str,
+    );
+    let cases: [Case; 4] = [
+        ("empty", full, full, |_, _| false, "rim mask is empty"),
+        ("everything", full, full, |_, _| true, "whole image"),
+        ("tiny", (1, 1), (1, 1), |_, _| true, "1×1"),
+        ("mismatch", full, (320, 240), |_, _| false, "320×240"),
+    ];
+    for (name, size, mask_size, opening, expected) in cases {
+        let dir = temp(name);
+        write_inputs(&dir, size, mask_size, opening);
+        let (code, text) = failure_of(&dir);
+        assert_ne!(code, Some(0), "{name}: {text}");
+        assert!(!text.contains("panicked"), "{name}: {text}");
+        assert!(
+            text.contains(expected),
+            "{name}: expected `{expected}` in\n{text}"
+        );
+    }
+
+    let dir = temp("not_png");
+    write_inputs(&dir, full, full, |x, y| {
+        (x as i64 - 320).pow(2) + (y as i64 - 240).pow(2) < 900
+    });
+    std::fs::write(dir.join("image.png"), "this is not a PNG").expect("write");
+    let (code, text) = failure_of(&dir);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("image.png"), "{text}");
+
+    let missing = temp("missing");
+    let (code, text) = failure_of(&missing);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("image.png"), "{text}");
+}
+
+#[test]
+fn a_mission_perceives_its_target_from_files_and_verifies_against_the_truth() {
+    let dir = temp("from_files");
+    let out = cylrun(&[
+        "tests/fixtures/missions/from_files.yaml",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}\n{}",
+        stdout(&out),
+        stderr(&out)
+    );
+    let report: Report =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).expect("report"))
+            .expect("parses");
+    let t = &report.targets[0];
+    assert_eq!(t.outcome, Outcome::Success);
+    let p = t.perception.as_ref().expect("a perception record");
+    let centre = p
+        .centre_error_m
+        .expect("truth given, so the error is measured");
+    let axis = p.axis_error_rad.expect("axis error");
+    assert!(centre < 0.005, "centre off by {:.1} mm", centre * 1e3);
+    assert!(
+        axis < 3f64.to_radians(),
+        "axis off by {:.2}°",
+        axis.to_degrees()
+    );
+}
