@@ -32,7 +32,8 @@ pub enum Strategy {
     Proposed,
     /// The paper's method with Clarabel refinement.
     ProposedRefined,
-    /// cylrun's recommendation: refinement plus a few seeds over the whole joint range.
+    /// cylrun's defaults: refinement, a few seeds over the whole joint range, and a wider
+    /// search when the first finds no feasible view (`solver.escalation_seeds`).
     Cylrun,
     /// The feasibility oracle: the proposed method with many seeds over the whole joint range.
     Oracle,
@@ -71,7 +72,7 @@ impl Strategy {
             Self::MultiStartCd => "Multi-Start CD",
             Self::Proposed => "Proposed",
             Self::ProposedRefined => "Proposed + SOCP refinement",
-            Self::Cylrun => "cylrun: + SOCP + global seeds",
+            Self::Cylrun => "cylrun: + SOCP, global seeds, escalation",
             Self::Oracle => "Feasibility oracle",
         }
     }
@@ -311,6 +312,8 @@ pub fn propose(
             m.seed_around.clear();
             if strategy == Strategy::Cylrun {
                 m.solver.global_seeds = m.solver.global_seeds.max(ctx.cylrun_global_seeds);
+            } else {
+                m.solver.escalation_seeds = 0; // the paper's method searches once
             }
             let solution = if strategy == Strategy::Oracle {
                 oracle_solve(&m, task, target, ctx.q0, ctx.oracle_seeds)

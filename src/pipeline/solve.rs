@@ -54,12 +54,23 @@ pub fn solve_target(
     let started = Instant::now();
     let mut centers = vec![q_current.to_vec()];
     centers.extend(mission.seed_around.iter().cloned());
-    let result = search(
-        &graph,
-        chain,
-        &centers,
-        &SearchSettings::from(&mission.solver),
-    );
+    let settings = SearchSettings::from(&mission.solver);
+    let mut result = search(&graph, chain, &centers, &settings);
+    let escalation = mission.solver.escalation_seeds as usize;
+    if escalation > 0 && matches!(result.outcome, SearchOutcome::NoFeasibleView { .. }) {
+        // The wider search's seeds start with the first one's (one RNG stream, drawn in
+        // order), so its best is never worse.
+        let wider = SearchSettings {
+            global_seeds: settings.global_seeds + escalation,
+            ..settings
+        };
+        let first = result.stats;
+        result = search(&graph, chain, &centers, &wider);
+        result.stats.evaluations += first.evaluations;
+        result.stats.updates += first.updates;
+        result.stats.elapsed_s += first.elapsed_s;
+        result.stats.escalated = true;
+    }
     let search_s = started.elapsed().as_secs_f64();
     let started = Instant::now();
     let outcome = match result.outcome {

@@ -2,7 +2,8 @@
 
 use std::fmt::Write;
 
-use super::types::Report;
+use super::types::{LookDecision, Report};
+use crate::pipeline::PerceptionRecord;
 
 /// The table: one line per target, then the totals.
 pub fn summary_table(report: &Report) -> String {
@@ -49,10 +50,51 @@ pub fn summary_table(report: &Report) -> String {
             let _ = writeln!(out, "{:<14} ↳ {reason}", "");
         }
     }
+    out.push_str(&perception_lines(report));
     let _ = writeln!(
         out,
         "{}/{} verified in {:.2} s",
         report.summary.succeeded, report.summary.targets, report.summary.wall_s
     );
+    out
+}
+
+/// "1.0 mm 0.8°": a perception record's error against the truth, when the truth is known.
+fn error_of(p: &PerceptionRecord) -> Option<String> {
+    Some(format!(
+        "{:.1} mm {:.1}°",
+        p.centre_error_m? * 1e3,
+        p.axis_error_rad?.to_degrees()
+    ))
+}
+
+/// Perception error against the truth (simulation), per perceived target: at the survey, then
+/// at the second look and what it decided.
+fn perception_lines(report: &Report) -> String {
+    let mut out = String::new();
+    for t in &report.targets {
+        let Some(first) = t.perception.as_ref().and_then(error_of) else {
+            continue;
+        };
+        if out.is_empty() {
+            out.push_str("perception error vs truth (centre, axis):\n");
+        }
+        let second = t.second_look.as_ref().map_or(String::new(), |s| {
+            let decision = match s.decision {
+                LookDecision::Stayed => "stayed",
+                LookDecision::Moved => "moved",
+                LookDecision::KeptFirst => "kept the first estimate",
+                LookDecision::StayedUnsolved => "stayed (re-solve failed)",
+            };
+            let error = error_of(&s.perception).unwrap_or_else(|| "failed".to_owned());
+            format!(" → second look {error}, {decision}")
+        });
+        let _ = writeln!(
+            out,
+            "  {:<12} {} {first}{second}",
+            t.id,
+            t.perception.as_ref().map_or("", |p| p.posture.as_str())
+        );
+    }
     out
 }

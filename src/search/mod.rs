@@ -111,6 +111,10 @@ pub struct SearchStats {
     pub updates: u64,
     /// Wall time, seconds.
     pub elapsed_s: f64,
+    /// Whether the first search found nothing and a wider one ran (`solver.escalation_seeds`);
+    /// the counters then add up both.
+    #[serde(default)]
+    pub escalated: bool,
 }
 
 /// The outcome with its counters.
@@ -166,6 +170,7 @@ pub fn search<O: Objective>(
         evaluations: runs.iter().map(|r| u64::from(r.evaluations)).sum(),
         updates: runs.iter().map(|r| u64::from(r.updates)).sum(),
         elapsed_s: started.elapsed().as_secs_f64(),
+        escalated: false,
     };
     let mut candidates: Vec<Candidate> = runs
         .into_iter()

@@ -25,6 +25,10 @@ pub struct SolverSpec {
     /// Extra seeds drawn uniformly over the whole joint range (0 in the paper): they find views
     /// that need a large reconfiguration from q0.
     pub global_seeds: u32,
+    /// Beyond the paper: when no seed reaches feasibility, search again with this many more
+    /// seeds over the whole joint range before reporting `no_feasible_view` (0: never). Costs
+    /// time only on targets the first search cannot solve.
+    pub escalation_seeds: u32,
     /// Largest number of coordinate updates (one joint tried at `q ± Δ e_i`) per seed.
     pub max_updates: u32,
     /// Initial step Δ.
@@ -54,6 +58,7 @@ impl Default for SolverSpec {
             seed_radius: Angle(0.35),
             seed_around: Vec::new(),
             global_seeds: 0,
+            escalation_seeds: 256,
             max_updates: 300,
             step_initial: Angle(0.14),
             step_min: Angle(5e-4),

@@ -3,6 +3,7 @@
 use cylrun::graph::{Graph, Objective};
 use cylrun::mission::{Mission, load_mission};
 use cylrun::observe::{Target, camera_fk, observation_geometry};
+use cylrun::pipeline::{Solved, solve_target};
 use cylrun::refine::{RefineSettings, refine};
 use cylrun::search::{SearchOutcome, SearchSettings, search};
 use cylrun::spec::RefineMode;
@@ -227,4 +228,42 @@ fn solve_prints_candidates_for_all_five_pipes() {
             .as_array()
             .is_some_and(|t| t.len() >= 10)
     );
+}
+
+#[test]
+fn a_target_the_local_seeds_miss_is_found_by_the_escalated_search() {
+    // Configuration c027 of the Table I benchmark, seen from its start posture: none of the 48
+    // seeds around q0 reaches the observation region, 256 more over the whole range do.
+    let mut m = mission("specs/minimal.yaml");
+    let q0 = [0.0, 0.8, -1.2, 0.0, 1.0, 0.0];
+    let target = Target {
+        opening: Vector3::new(0.6191, 0.1067, 0.2830),
+        axis: Unit::new_normalize(Vector3::new(0.9679, -0.2075, 0.1417)),
+        length: 0.055,
+        inner_radius: 0.025,
+        outer_radius: 0.03,
+    };
+    let solve = |m: &Mission| solve_target(m, &m.targets[0], target.clone(), &q0, None);
+
+    m.solver.escalation_seeds = 0;
+    let once = solve(&m);
+    assert!(
+        matches!(once.outcome, Solved::NoFeasibleView { .. }),
+        "the paper's search finds it"
+    );
+    assert!(!once.stats.escalated);
+    assert_eq!(once.stats.seeds, 48);
+
+    m.solver.escalation_seeds = 256;
+    let escalated = solve(&m);
+    assert!(escalated.stats.escalated);
+    assert_eq!(escalated.stats.seeds, 48 + 256);
+    assert!(escalated.stats.evaluations > once.stats.evaluations);
+    let Solved::Candidates(list) = escalated.outcome else {
+        panic!("the escalated search finds no view");
+    };
+    let best = &list[0].candidate;
+    assert_eq!(best.cost.hard, 0.0);
+    let t = &best.terms;
+    assert!(t.axis_error <= 0.15 && t.lateral_error <= 0.005, "{t:?}");
 }
