@@ -40,6 +40,65 @@ impl RenderTube {
         let cap = self.length + (self.outer - self.inner);
         (-1e-9..=cap).contains(&local.z) && local.x.hypot(local.y) <= self.outer
     }
+
+    /// A sphere around the tube, in the base frame: most rays miss every tube, and this lets
+    /// them skip the exact intersection.
+    fn bounding_sphere(&self) -> Sphere {
+        let cap = self.length + (self.outer - self.inner);
+        let centre = self
+            .base_from_tube
+            .transform_point(&Point3::new(0.0, 0.0, cap / 2.0));
+        Sphere {
+            centre: centre.coords,
+            radius2: self.outer.powi(2) + (cap / 2.0).powi(2) + 1e-12,
+        }
+    }
+}
+
+/// What every ray of one render reuses: the inverse poses and the tubes' bounding spheres.
+struct Prepared {
+    box_from_base: Vec<Iso>,
+    tube_from_base: Vec<Iso>,
+    spheres: Vec<Sphere>,
+}
+
+impl Prepared {
+    fn new(scene: &RenderScene) -> Self {
+        Self {
+            box_from_base: scene
+                .boxes
+                .iter()
+                .map(|b| b.base_from_box.inverse())
+                .collect(),
+            tube_from_base: scene
+                .tubes
+                .iter()
+                .map(|t| t.base_from_tube.inverse())
+                .collect(),
+            spheres: scene
+                .tubes
+                .iter()
+                .map(RenderTube::bounding_sphere)
+                .collect(),
+        }
+    }
+}
+
+/// A bounding sphere.
+#[derive(Clone, Copy, Debug)]
+struct Sphere {
+    centre: Vector3<f64>,
+    radius2: f64,
+}
+
+impl Sphere {
+    /// Whether the ray `o + t d` (unit `d`, t ≥ 0) can meet the sphere.
+    fn may_hit(&self, o: &Vector3<f64>, d: &Vector3<f64>) -> bool {
+        let oc = self.centre - o;
+        let along = oc.dot(d);
+        let off2 = oc.norm_squared() - along * along;
+        off2 <= self.radius2 && (along >= 0.0 || oc.norm_squared() <= self.radius2)
+    }
 }
 
 /// A box (fixture beam, table) in the base frame.
@@ -231,20 +290,18 @@ fn tube_albedo(part: Part, local: &Vector3<f64>, t: &RenderTube) -> [f64; 3] {
 }
 
 impl RenderScene {
-    fn trace(&self, origin: &Vector3<f64>, dir: &Vector3<f64>) -> (f64, Hit) {
+    fn trace(&self, prep: &Prepared, origin: &Vector3<f64>, dir: &Vector3<f64>) -> (f64, Hit) {
         let mut best = (f64::INFINITY, Hit::Background);
-        for (index, b) in self.boxes.iter().enumerate() {
-            let inv = b.base_from_box.inverse();
+        for (index, (b, inv)) in self.boxes.iter().zip(&prep.box_from_base).enumerate() {
             let o = inv.transform_point(&Point3::from(*origin)).coords;
             let d = inv.rotation * dir;
             // A pipe is mounted into the fixture: where its volume cuts a box, the box is
             // cut away (a tilted pipe's closed end sits half inside the beam's face).
             if let Some((t, n)) = box_hit(&o, &d, &b.half)
                 && t < best.0
-                && !self
-                    .tubes
-                    .iter()
-                    .any(|tube| tube.contains(&(origin + dir * t)))
+                && !self.tubes.iter().zip(&prep.spheres).any(|(tube, sphere)| {
+                    sphere.may_hit(origin, dir) && tube.contains(&(origin + dir * t))
+                })
             {
                 best = (
                     t,
@@ -256,7 +313,10 @@ impl RenderScene {
             }
         }
         for (index, tube) in self.tubes.iter().enumerate() {
-            let inv = tube.base_from_tube.inverse();
+            if !prep.spheres[index].may_hit(origin, dir) {
+                continue;
+            }
+            let inv = &prep.tube_from_base[index];
             let o = inv.transform_point(&Point3::from(*origin)).coords;
             let d = inv.rotation * dir;
             if let Some((t, part, n)) = tube_hit(&o, &d, tube)
@@ -325,10 +385,17 @@ impl RenderScene {
     }
 
     /// What the ray through image position `(u, v)` sees.
-    fn sample(&self, base_from_camera: &Iso, k: &Intrinsics, u: f64, v: f64) -> Sample {
+    fn sample(
+        &self,
+        prep: &Prepared,
+        base_from_camera: &Iso,
+        k: &Intrinsics,
+        u: f64,
+        v: f64,
+    ) -> Sample {
         let origin = base_from_camera.translation.vector;
         let dir = (base_from_camera.rotation * k.ray(u, v)).normalize();
-        let (t, hit) = self.trace(&origin, &dir);
+        let (t, hit) = self.trace(prep, &origin, &dir);
         let point = origin + dir * t;
         match hit {
             Hit::Background => {
@@ -381,12 +448,13 @@ impl RenderScene {
     /// anti-aliased as a real sensor's are; a mask takes a pixel when at least half its rays agree.
     pub fn render(&self, base_from_camera: &Iso, k: &Intrinsics) -> Rendered {
         let (w, h) = (k.width, k.height);
+        let prep = Prepared::new(self);
         let pixels: Vec<Sample> = (0..w * h)
             .into_par_iter()
             .map(|i| {
                 let (u, v) = (f64::from(i % w), f64::from(i / w));
-                let samples =
-                    SUBSAMPLES.map(|(du, dv)| self.sample(base_from_camera, k, u + du, v + dv));
+                let samples = SUBSAMPLES
+                    .map(|(du, dv)| self.sample(&prep, base_from_camera, k, u + du, v + dv));
                 let colour = [0, 1, 2]
                     .map(|c| samples.iter().map(|s| s.0[c]).sum::<f64>() / samples.len() as f64);
                 let vote = |pick: fn(&Sample) -> Option<usize>| {
