@@ -12,11 +12,18 @@ use crate::report::write_atomic;
 use crate::robot::Intrinsics;
 
 /// Runs `n` views from `seed` and writes the tables and records to `out`.
-pub fn run(n: usize, seed: u64, out: &Path, jobs: Option<usize>) -> Exit {
+pub fn run(n: usize, seed: u64, out: &Path, jobs: Option<usize>, settings: Option<&Path>) -> Exit {
     if n == 0 {
         eprintln!("cylrun: --n must be at least 1");
         return Exit::InvalidInput;
     }
+    let settings = match super::perceive::read_settings(settings) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("cylrun: {e}");
+            return Exit::InvalidInput;
+        }
+    };
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let k = Intrinsics::default();
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -32,7 +39,7 @@ pub fn run(n: usize, seed: u64, out: &Path, jobs: Option<usize>) -> Exit {
             bar.inc(1);
         }
     };
-    let bench = match run_perception_bench(n, seed, &k, jobs, &tick) {
+    let bench = match run_perception_bench(n, seed, &k, jobs, &settings, &tick) {
         Ok(b) => b,
         Err(e) => {
             eprintln!("cylrun: {e}");
@@ -51,6 +58,7 @@ pub fn run(n: usize, seed: u64, out: &Path, jobs: Option<usize>) -> Exit {
         "seed": seed,
         "camera": k,
         "jobs": jobs,
+        "cylrun_settings": settings,
         "wall_s": bench.wall_s,
         "by_tilt": by_tilt,
         "by_degradation": by_degradation,

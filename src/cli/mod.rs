@@ -129,6 +129,10 @@ pub enum Command {
         /// Worker threads (default: the machine's cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Settings of the `cylrun` method (YAML, a mission's `perception` section), to measure
+        /// your own; cylrun's defaults otherwise.
+        #[arg(long)]
+        settings: Option<PathBuf>,
     },
     /// Render the simulated camera's view of a target at a posture (image, masks, truth).
     Render {
@@ -207,9 +211,16 @@ pub fn main() -> Exit {
         ),
         (Some(Command::Agent(args)), _) => agent::run(&args),
         (Some(Command::Perceive(args)), _) => perceive::run(&args),
-        (Some(Command::BenchPerception { n, seed, out, jobs }), _) => {
-            bench_perception::run(n, seed, &out, jobs)
-        }
+        (
+            Some(Command::BenchPerception {
+                n,
+                seed,
+                out,
+                jobs,
+                settings,
+            }),
+            _,
+        ) => bench_perception::run(n, seed, &out, jobs, settings.as_deref()),
         (
             Some(Command::Render {
                 spec,

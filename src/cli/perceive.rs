@@ -48,6 +48,18 @@ fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<
         .map_err(|e| format!("the {what} `{}` is invalid: {e}", path.display()))
 }
 
+/// Perception settings from a YAML file (a mission's `perception` section), checked; the
+/// defaults without one.
+pub(super) fn read_settings(path: Option<&Path>) -> Result<PerceptionSpec, String> {
+    let s = path.map_or(Ok(PerceptionSpec::default()), |p| {
+        read_yaml(p, "perception settings")
+    })?;
+    match s.problems().into_iter().next() {
+        Some((field, what)) => Err(format!("perception setting {field}: {what}")),
+        None => Ok(s),
+    }
+}
+
 fn check_camera(k: &Intrinsics, path: &Path) -> Result<(), String> {
     let values = [k.fx, k.fy, k.cx, k.cy];
     if k.width == 0
@@ -122,7 +134,7 @@ fn write_debug(
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
     let mut written = Vec::new();
     let gray = image::DynamicImage::ImageRgb8(inputs.rgb.clone()).to_luma8();
-    if let Some(rim) = find_rim(&gray, &inputs.opening, s, ratio) {
+    if let Some(rim) = find_rim(&gray, &inputs.opening, &inputs.body, s, ratio) {
         let path = dir.join("band.png");
         band_overlay(inputs, &rim, s)
             .save(&path)
@@ -144,15 +156,7 @@ pub fn run(args: &PerceiveArgs) -> Exit {
     let setup = || -> Result<(Intrinsics, PerceptionSpec), String> {
         let k: Intrinsics = read_yaml(&args.camera, "camera")?;
         check_camera(&k, &args.camera)?;
-        let s = args
-            .settings
-            .as_deref()
-            .map_or(Ok(PerceptionSpec::default()), |p| {
-                read_yaml(p, "perception settings")
-            })?;
-        if let Some((field, what)) = s.problems().into_iter().next() {
-            return Err(format!("perception setting {field}: {what}"));
-        }
+        let s = read_settings(args.settings.as_deref())?;
         let d = args.diameter.si();
         if d <= 0.0 {
             return Err(format!("--diameter must be positive, got {d} m"));

@@ -217,7 +217,8 @@ pub fn perceive(
 ) -> Result<Estimate, Failure> {
     inputs.check()?;
     let gray = inputs.gray();
-    let rim = find_rim(&gray, &inputs.opening, s, outer_over_inner).ok_or(Failure::NoEllipse)?;
+    let rim = find_rim(&gray, &inputs.opening, &inputs.body, s, outer_over_inner)
+        .ok_or(Failure::NoEllipse)?;
     if rim.score < s.min_score {
         return Err(Failure::NoEllipse);
     }

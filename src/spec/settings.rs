@@ -394,6 +394,11 @@ pub struct PerceptionSpec {
     /// Above this ρ = B/A the view is near-frontal: the axis sign is unreliable and the
     /// confidence is halved.
     pub near_frontal_ratio: f64,
+    /// Beyond the paper: the body mask tells what hides the rim. A tube's opening is always
+    /// ringed by its own rim, so where the opening mask borders pixels outside the body mask,
+    /// something in front occludes it (or the mask leaks): edges there are not the rim, and
+    /// ellipse hypotheses are scored only where the image can show the rim.
+    pub occlusion_aware: bool,
     /// At a second look (beyond the paper), fit the axis from the bottom circle's image.
     pub bottom_axis: bool,
     /// Largest tilt of the bottom fit away from the prior axis, deg.
@@ -549,6 +554,7 @@ impl Default for PerceptionSpec {
             line_separation_min: 0.6,
             line_separation_max: 1.8,
             near_frontal_ratio: 0.97,
+            occlusion_aware: true,
             bottom_axis: true,
             bottom_search_deg: 8.0,
             bottom_max_chamfer_px: 1.0,

@@ -4,11 +4,12 @@
 use std::path::{Path, PathBuf};
 
 use cylrun::bench::perception::{
-    Degradation, Method, Record, evaluate, run_perception_bench, views,
+    Degradation, Method, Record, degrade, evaluate, run_perception_bench, views,
 };
-use cylrun::perceive::Inputs;
+use cylrun::perceive::{Inputs, perceive};
 use cylrun::report::{Outcome, Report};
 use cylrun::robot::Intrinsics;
+use cylrun::spec::PerceptionSpec;
 use image::{GrayImage, Luma, Rgb, RgbImage};
 
 use super::common::{at, cylrun, stderr, stdout};
@@ -39,7 +40,14 @@ fn clean_oblique_records(method: Method) -> Vec<Record> {
                 body: rendered.body[0].clone(),
                 opening: rendered.opening[0].clone(),
             };
-            evaluate(&view, &inputs, &k, &truth, method)
+            evaluate(
+                &view,
+                &inputs,
+                &k,
+                &truth,
+                method,
+                &PerceptionSpec::default(),
+            )
         })
         .collect()
 }
@@ -85,10 +93,54 @@ fn on_clean_oblique_views_the_estimate_is_within_millimetres_and_degrees_and_bea
 }
 
 #[test]
+fn the_body_mask_tells_what_occludes_the_rim() {
+    // Something in front hides a third of the rim: the occluder's straight edge is not the
+    // rim, and the body mask says so (seed 1, the benchmark's occluded views).
+    let k = Intrinsics::default();
+    let aware = PerceptionSpec::default();
+    let unaware = PerceptionSpec {
+        occlusion_aware: false,
+        ..PerceptionSpec::default()
+    };
+    let (mut on, mut off) = (Vec::new(), Vec::new());
+    for view in views(70, 1, &k)
+        .into_iter()
+        .filter(|v| v.degradation == Degradation::Occluded)
+    {
+        let (rendered, truth) = view.render(&k);
+        let mut inputs = Inputs {
+            rgb: rendered.rgb,
+            body: rendered.body[0].clone(),
+            opening: rendered.opening[0].clone(),
+        };
+        degrade(&mut inputs, view.degradation, view.seed);
+        let error = |s: &PerceptionSpec| {
+            perceive(&inputs, &k, 0.05, 1.2, s).map_or(f64::INFINITY, |e| {
+                (nalgebra::Vector3::from(e.opening_camera_m)
+                    - nalgebra::Vector3::from(truth.opening_camera_m))
+                .norm()
+            })
+        };
+        on.push(error(&aware));
+        off.push(error(&unaware));
+    }
+    assert_eq!(on.len(), 10);
+    let (on, off) = (median(on), median(off));
+    assert!(on < 0.015, "median centre error {:.1} mm", on * 1e3);
+    assert!(
+        3.0 * on < off,
+        "{:.1} mm vs {:.1} mm without the body mask",
+        on * 1e3,
+        off * 1e3
+    );
+}
+
+#[test]
 fn the_perception_benchmark_gives_the_same_records_for_any_number_of_threads() {
     let k = Intrinsics::default();
     let strip = |jobs| {
-        let bench = run_perception_bench(7, 5, &k, jobs, &|| {}).expect("bench runs");
+        let bench = run_perception_bench(7, 5, &k, jobs, &PerceptionSpec::default(), &|| {})
+            .expect("bench runs");
         bench
             .records
             .into_iter()

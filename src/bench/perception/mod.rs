@@ -85,29 +85,31 @@ pub struct PerceptionBench {
     pub wall_s: f64,
 }
 
-fn settings(method: Method) -> PerceptionSpec {
-    match method {
-        Method::Paper => PerceptionSpec {
-            pose: PoseModel::Paper,
-            ..PerceptionSpec::default()
-        },
-        Method::Naive | Method::Cylrun => PerceptionSpec::default(),
+/// The paper's §III-C: its pose formulas, without the occlusion cue.
+fn paper_settings() -> PerceptionSpec {
+    PerceptionSpec {
+        pose: PoseModel::Paper,
+        occlusion_aware: false,
+        ..PerceptionSpec::default()
     }
 }
 
-/// Runs `method` on one view's inputs and measures it against the truth.
+/// Runs `method` on one view's inputs and measures it against the truth; the `cylrun` method
+/// uses `cylrun` settings.
 pub fn evaluate(
     view: &View,
     inputs: &Inputs,
     k: &Intrinsics,
     truth: &crate::sim::GroundTruth,
     method: Method,
+    cylrun: &PerceptionSpec,
 ) -> Record {
     let (inner, outer, _) = CAVITY;
     let started = Instant::now();
     let estimate = match method {
         Method::Naive => perceive_naive(inputs, k, 2.0 * inner),
-        _ => perceive(inputs, k, 2.0 * inner, outer / inner, &settings(method)),
+        Method::Paper => perceive(inputs, k, 2.0 * inner, outer / inner, &paper_settings()),
+        Method::Cylrun => perceive(inputs, k, 2.0 * inner, outer / inner, cylrun),
     };
     let runtime_s = started.elapsed().as_secs_f64();
     let mut record = Record {
@@ -138,7 +140,7 @@ pub fn evaluate(
     record
 }
 
-/// Runs `n` views from `seed` with `jobs` threads.
+/// Runs `n` views from `seed` with `jobs` threads, the `cylrun` method with `cylrun` settings.
 ///
 /// # Errors
 /// A message when the worker threads cannot start.
@@ -147,6 +149,7 @@ pub fn run_perception_bench(
     seed: u64,
     k: &Intrinsics,
     jobs: usize,
+    cylrun: &PerceptionSpec,
     tick: &(dyn Fn() + Sync),
 ) -> Result<PerceptionBench, String> {
     let started = Instant::now();
@@ -161,7 +164,7 @@ pub fn run_perception_bench(
         degrade(&mut inputs, view.degradation, view.seed);
         let records: Vec<Record> = Method::ALL
             .iter()
-            .map(|&m| evaluate(view, &inputs, k, &truth, m))
+            .map(|&m| evaluate(view, &inputs, k, &truth, m, cylrun))
             .collect();
         tick();
         records
