@@ -1,10 +1,7 @@
 //! `cylrun bench`: the viewpoint strategies of the paper's Table I on generated (or given)
 //! target configurations.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-
-use indicatif::{ProgressBar, ProgressStyle};
 
 use super::validate::print_errors;
 use super::{Exit, MessageFormat};
@@ -34,19 +31,8 @@ pub fn run(
     };
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let configurations = mission.bench.as_ref().map_or(100, |b| b.configurations) as u64;
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let bar = ProgressBar::new(configurations * strategies.len() as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} trials · {elapsed} · eta {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar
-    });
-    let tick = || {
-        if let Some(bar) = &bar {
-            bar.inc(1);
-        }
-    };
+    let counter = super::progress::Counter::new(configurations * strategies.len() as u64, "trials");
+    let tick = || counter.tick();
     let run = match run_bench(&mission, targets, &strategies, jobs, &tick) {
         Ok(run) => run,
         Err(message) => {
@@ -54,9 +40,7 @@ pub fn run(
             return Exit::InvalidInput;
         }
     };
-    if let Some(bar) = &bar {
-        bar.finish_and_clear();
-    }
+    counter.finish();
     let n = run.configurations.len();
     let text = markdown(&run.rows, &run.records, n);
     print!("{text}");

@@ -1,10 +1,7 @@
 //! `cylrun bench-perception`: the RGB front end against ground truth on rendered views with
 //! realistic mask degradations, against a naive baseline and the paper's formulas.
 
-use std::io::IsTerminal;
 use std::path::Path;
-
-use indicatif::{ProgressBar, ProgressStyle};
 
 use super::Exit;
 use crate::bench::perception::{markdown, rows, run_perception_bench};
@@ -26,19 +23,8 @@ pub fn run(n: usize, seed: u64, out: &Path, jobs: Option<usize>, settings: Optio
     };
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let k = Intrinsics::default();
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let bar = ProgressBar::new(n as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} views · {elapsed} · eta {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar
-    });
-    let tick = || {
-        if let Some(bar) = &bar {
-            bar.inc(1);
-        }
-    };
+    let counter = super::progress::Counter::new(n as u64, "views");
+    let tick = || counter.tick();
     let bench = match run_perception_bench(n, seed, &k, jobs, &settings, &tick) {
         Ok(b) => b,
         Err(e) => {
@@ -46,9 +32,7 @@ pub fn run(n: usize, seed: u64, out: &Path, jobs: Option<usize>, settings: Optio
             return Exit::Internal;
         }
     };
-    if let Some(bar) = &bar {
-        bar.finish_and_clear();
-    }
+    counter.finish();
     let text = markdown(&bench.records, n, seed);
     print!("{text}");
     let (by_tilt, by_degradation) = rows(&bench.records);

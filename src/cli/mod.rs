@@ -6,6 +6,7 @@ mod bench;
 mod bench_perception;
 mod dispatch;
 mod perceive;
+mod progress;
 mod render;
 mod run;
 mod schema;

@@ -1,9 +1,6 @@
 //! `cylrun SPEC`: the main job, with a progress display and the summary table.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-
-use indicatif::{ProgressBar, ProgressStyle};
 
 use super::dispatch::{DispatchOverrides, connect};
 use super::validate::print_errors;
@@ -26,14 +23,7 @@ pub fn exit_for(report: &Report) -> Exit {
 
 /// A progress display: a bar on a terminal, plain lines otherwise.
 fn progress(targets: usize) -> impl FnMut(Event) {
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let bar = ProgressBar::new(targets as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar
-    });
+    let bar = super::progress::bar(targets as u64, "{spinner} [{pos}/{len}] {msg}");
     let mut current = String::new();
     move |event| match (&bar, event) {
         (Some(bar), Event::Survey) => bar.set_message("moving to the survey posture"),

@@ -38,3 +38,27 @@ pub fn stdout(out: &Output) -> String {
 pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
+
+/// Asserts the exit code, showing both streams when it differs.
+pub fn assert_exit(out: &Output, code: i32) {
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "{}\n{}",
+        stdout(out),
+        stderr(out)
+    );
+}
+
+/// Runs the main job `cylrun SPEC --out DIR`, expects exit 0, and reads the report it wrote.
+pub fn run_spec(spec: &str, dir: &Path) -> (Output, cylrun::report::Report) {
+    let out = cylrun(&[spec, "--out", &dir.display().to_string()]);
+    assert_exit(&out, 0);
+    (out, read_report(dir))
+}
+
+/// The report a run wrote to `dir`.
+pub fn read_report(dir: &Path) -> cylrun::report::Report {
+    let text = std::fs::read_to_string(dir.join("report.json")).expect("report.json");
+    serde_json::from_str(&text).expect("report parses as the report type")
+}

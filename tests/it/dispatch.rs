@@ -18,7 +18,7 @@ use cylrun::plan::TimedWaypoint;
 use cylrun::report::{Outcome, Report};
 use cylrun::sim::{SimulatedArm, TrackingModel};
 
-use super::common::{at, root, stderr, stdout};
+use super::common::{assert_exit, at, root, stderr, stdout};
 
 /// A `cylrun agent` child process, killed on drop.
 struct AgentProcess {
@@ -197,13 +197,7 @@ fn a_perceived_mission_runs_against_a_separate_agent_process() {
         ],
         Duration::from_secs(120),
     );
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}\n{}",
-        stdout(&out),
-        stderr(&out)
-    );
+    assert_exit(&out, 0);
     let report = read_report(&dir).expect("report");
     assert_eq!(report.summary.succeeded, 5);
     for t in &report.targets {
@@ -261,13 +255,7 @@ fn an_agent_killed_mid_mission_fails_the_dispatch_and_keeps_the_report() {
     }
     let _ = agent.child.kill();
     let out = runner.join().expect("runner thread");
-    assert_eq!(
-        out.status.code(),
-        Some(3),
-        "{}\n{}",
-        stdout(&out),
-        stderr(&out)
-    );
+    assert_exit(&out, 3);
     let report = read_report(&dir).expect("report written");
     assert!(report.complete);
     assert_eq!(report.targets.len(), 5, "every target is reported");

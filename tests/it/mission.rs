@@ -19,17 +19,12 @@ use cylrun::robot::{Iso, load_chain};
 use cylrun::sim::{SimCamera, SimulatedArm, TrackingModel};
 use nalgebra::{Point3, Unit, Vector3};
 
-use super::common::{at, cylrun, stderr, stdout};
+use super::common::{at, cylrun, read_report, run_spec, stdout};
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("cylrun-it-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     dir
-}
-
-fn read_report(dir: &Path) -> Report {
-    let text = std::fs::read_to_string(dir.join("report.json")).expect("report.json");
-    serde_json::from_str(&text).expect("report parses as the report type")
 }
 
 fn mission(spec: &str) -> Mission {
@@ -59,19 +54,7 @@ fn run_in_process(m: &Mission, executor: &mut dyn Executor, dir: &Path) -> Repor
 #[test]
 fn the_main_job_completes_all_five_pipes_and_writes_both_reports() {
     let dir = temp("astm");
-    let out = cylrun(&[
-        "specs/astm_bottom.yaml",
-        "--out",
-        &dir.display().to_string(),
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}\n{}",
-        stdout(&out),
-        stderr(&out)
-    );
-    let report = read_report(&dir);
+    let (out, report) = run_spec("specs/astm_bottom.yaml", &dir);
     assert!(report.complete);
     assert_eq!(report.targets.len(), 5);
     assert!(

@@ -7,12 +7,12 @@ use cylrun::bench::perception::{
     Degradation, Method, Record, degrade, evaluate, run_perception_bench, views,
 };
 use cylrun::perceive::{Inputs, perceive};
-use cylrun::report::{Outcome, Report};
+use cylrun::report::Outcome;
 use cylrun::robot::Intrinsics;
 use cylrun::spec::PerceptionSpec;
 use image::{GrayImage, Luma, Rgb, RgbImage};
 
-use super::common::{at, cylrun, stderr, stdout};
+use super::common::{at, cylrun, run_spec, stderr, stdout};
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("cylrun-perception-{name}-{}", std::process::id()));
@@ -292,22 +292,10 @@ fn degenerate_inputs_are_clear_errors() {
 
 #[test]
 fn a_mission_perceives_its_target_from_files_and_verifies_against_the_truth() {
-    let dir = temp("from_files");
-    let out = cylrun(&[
+    let (_, report) = run_spec(
         "tests/fixtures/missions/from_files.yaml",
-        "--out",
-        &dir.display().to_string(),
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}\n{}",
-        stdout(&out),
-        stderr(&out)
+        &temp("from_files"),
     );
-    let report: Report =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).expect("report"))
-            .expect("parses");
     let t = &report.targets[0];
     assert_eq!(t.outcome, Outcome::Success);
     let p = t.perception.as_ref().expect("a perception record");
