@@ -10,9 +10,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use cylrun::graph::{Graph, Objective};
 use cylrun::mission::{Mission, load_mission};
 use cylrun::pipeline::solve_target;
-use cylrun::refine::{RefineSettings, refine};
+use cylrun::refine::refine;
 use cylrun::robot::{FkCache, Iso, fk_frames, jacobian};
-use cylrun::search::{SearchOutcome, SearchSettings, search};
+use cylrun::search::{SearchOutcome, search};
 use nalgebra::Vector6;
 
 /// The ASTM mission's third pipe (facing the robot) from the survey posture.
@@ -82,7 +82,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| black_box(graph.evaluate_against(black_box(fk.q()), fk.frames(), None)))
     });
 
-    let settings = SearchSettings::from(&mission.solver);
+    let settings = mission.search.clone();
     c.bench_function("search_48_seeds", |b| {
         b.iter(|| {
             black_box(search(
@@ -98,7 +98,7 @@ fn benches(c: &mut Criterion) {
     let SearchOutcome::Feasible(candidates) = result.outcome else {
         panic!("the benchmark target is feasible");
     };
-    let refine_settings = RefineSettings::from(&mission.solver.refine);
+    let refine_settings = mission.refine.clone();
     c.bench_function("refine_one_candidate", |b| {
         b.iter(|| black_box(refine(&graph, chain, &candidates[0], &refine_settings)))
     });

@@ -13,7 +13,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::observe::orthonormal_pair;
 use crate::robot::{Intrinsics, Iso};
-use crate::spec::BenchSpec;
+use super::error::BenchError;
+use crate::settings::BenchSettings;
 
 /// One target configuration, in the robot base frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,7 +41,7 @@ impl Configuration {
 }
 
 /// Generates the configurations of `spec` seen from the camera pose `camera` at q0.
-pub fn generate(spec: &BenchSpec, camera: &Iso, intrinsics: &Intrinsics) -> Vec<Configuration> {
+pub fn generate(spec: &BenchSettings, camera: &Iso, intrinsics: &Intrinsics) -> Vec<Configuration> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(spec.seed);
     let (w, h) = (f64::from(intrinsics.width), f64::from(intrinsics.height));
     let f = spec.image_fraction;
@@ -48,8 +49,8 @@ pub fn generate(spec: &BenchSpec, camera: &Iso, intrinsics: &Intrinsics) -> Vec<
         .map(|k| {
             let u = intrinsics.cx + rng.random_range(-0.5..=0.5) * f * w;
             let v = intrinsics.cy + rng.random_range(-0.5..=0.5) * f * h;
-            let depth = rng.random_range(spec.depth_min.si()..=spec.depth_max.si());
-            let tilt = rng.random_range(0.0..=spec.tilt_max.si());
+            let depth = rng.random_range(spec.depth_min..=spec.depth_max);
+            let tilt = rng.random_range(0.0..=spec.tilt_max);
             let azimuth = rng.random_range(0.0..std::f64::consts::TAU);
             let ray = intrinsics.ray(u, v);
             let direction = ray.normalize();
@@ -102,21 +103,23 @@ fn base_frame() -> String {
 /// Reads a targets file into configurations in the base frame.
 ///
 /// # Errors
-/// A message naming the file and what is wrong.
+/// [`BenchError`] naming the file and what is wrong.
 pub fn read_targets(
     path: &std::path::Path,
     base_from_world: &Iso,
     dof: usize,
-) -> Result<(Vec<f64>, Vec<Configuration>), String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
-    let file: TargetsFile =
-        serde_saphyr::from_str(&text).map_err(|e| format!("`{}`: {e}", path.display()))?;
+) -> Result<(Vec<f64>, Vec<Configuration>), BenchError> {
+    let bad = |reason: String| BenchError::BadTargets {
+        path: path.to_owned(),
+        reason,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| BenchError::ReadTargets {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    })?;
+    let file: TargetsFile = serde_saphyr::from_str(&text).map_err(|e| bad(e.to_string()))?;
     if file.q0.len() != dof || file.q0.iter().any(|v| !v.is_finite()) {
-        return Err(format!(
-            "`{}`: q0 needs {dof} finite joint values",
-            path.display()
-        ));
+        return Err(bad(format!("q0 needs {dof} finite joint values")));
     }
     let mut out = Vec::new();
     for t in file.targets {
@@ -125,11 +128,10 @@ pub fn read_targets(
             || axis.norm() < 1e-9
             || t.opening_m.iter().any(|v| !v.is_finite())
         {
-            return Err(format!(
-                "`{}`: target `{}` needs a finite opening and a non-zero axis",
-                path.display(),
+            return Err(bad(format!(
+                "target `{}` needs a finite opening and a non-zero axis",
                 t.id
-            ));
+            )));
         }
         let (opening, axis) = match t.frame.as_str() {
             "base" => (Vector3::from(t.opening_m), axis),
@@ -140,11 +142,10 @@ pub fn read_targets(
                 base_from_world.rotation * axis,
             ),
             other => {
-                return Err(format!(
-                    "`{}`: target `{}`: unknown frame `{other}` (base or world)",
-                    path.display(),
+                return Err(bad(format!(
+                    "target `{}`: unknown frame `{other}` (base or world)",
                     t.id
-                ));
+                )));
             }
         };
         out.push(Configuration {

@@ -8,6 +8,7 @@
 //! derived from the spec's, so results do not depend on the number of threads.
 
 mod aggregate;
+mod error;
 mod generate;
 pub mod output;
 pub mod perception;
@@ -20,6 +21,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 pub use aggregate::{Row, Spread, aggregate, success_by_bin};
+pub use error::BenchError;
 pub use generate::{Configuration, TargetsFile, generate, read_targets};
 pub use strategies::{Context, SingleView, Strategy, propose};
 pub use trial::{Stage, TrialRecord, base_world, run_trial};
@@ -61,7 +63,7 @@ pub fn run_bench(
     strategies: &[Strategy],
     jobs: usize,
     tick: &(dyn Fn() + Sync),
-) -> Result<BenchRun, String> {
+) -> Result<BenchRun, BenchError> {
     let started = Instant::now();
     let spec = mission.bench.clone().unwrap_or_default();
     let base_from_world = mission.platform.world_from_base.inverse();
@@ -80,9 +82,9 @@ pub fn run_bench(
         }
     };
     let cavity = Cavity {
-        inner_radius: spec.cavity.inner_diameter.si() / 2.0,
-        outer_radius: spec.cavity.outer_diameter.si() / 2.0,
-        length: spec.cavity.length.si(),
+        inner_radius: spec.cavity.inner_diameter / 2.0,
+        outer_radius: spec.cavity.outer_diameter / 2.0,
+        length: spec.cavity.length,
     };
     let world = base_world(mission)?;
     let ctx = Context {
@@ -122,7 +124,10 @@ pub fn run_bench(
         rayon::ThreadPoolBuilder::new()
             .num_threads(jobs)
             .build()
-            .map_err(|e| format!("cannot start {jobs} worker threads: {e}"))?
+            .map_err(|e| BenchError::Threads {
+            jobs,
+            reason: e.to_string(),
+        })?
             .install(|| pairs.par_iter().map(trial).collect())
     };
     let rows = aggregate(&records, strategies);

@@ -286,7 +286,7 @@ pub fn propose(
             views
                 .iter()
                 .filter_map(|v| ik_for_camera(ctx, v, &mut rng))
-                .take(mission.solver.candidates as usize)
+                .take(mission.search.candidates)
                 .collect()
         }
         Strategy::MultiStartCd => {
@@ -294,10 +294,9 @@ pub fn propose(
                 chain,
                 mission.robot.last_from_camera,
                 nominal,
-                mission.solver.weights.hard.bounds,
+                mission.weights.hard.bounds,
             );
-            let settings = SearchSettings::from(&mission.solver);
-            match search(&objective, chain, &[ctx.q0.to_vec()], &settings).outcome {
+            match search(&objective, chain, &[ctx.q0.to_vec()], &mission.search).outcome {
                 SearchOutcome::Feasible(list) => list
                     .into_iter()
                     .filter(|c| chain.first_out_of_limits(&c.q).is_none())
@@ -308,12 +307,12 @@ pub fn propose(
         }
         Strategy::Proposed | Strategy::ProposedRefined | Strategy::Cylrun | Strategy::Oracle => {
             let mut m = mission.clone();
-            m.solver.refine.enabled = strategy != Strategy::Proposed;
+            m.refine.enabled = strategy != Strategy::Proposed;
             m.seed_around.clear();
             if strategy == Strategy::Cylrun {
-                m.solver.global_seeds = m.solver.global_seeds.max(ctx.cylrun_global_seeds);
+                m.search.global_seeds = m.search.global_seeds.max(ctx.cylrun_global_seeds as usize);
             } else {
-                m.solver.escalation_seeds = 0; // the paper's method searches once
+                m.search.escalation_seeds = 0; // the paper's method searches once
             }
             let solution = if strategy == Strategy::Oracle {
                 oracle_solve(&m, task, target, ctx.q0, ctx.oracle_seeds)
@@ -340,7 +339,7 @@ fn oracle_solve(
     let graph = crate::graph::Graph::for_task(m, task, target.clone(), q0, None);
     let settings = SearchSettings {
         global_seeds: global as usize,
-        ..SearchSettings::from(&m.solver)
+        ..m.search.clone()
     };
     match search(&graph, &m.robot.chain, &[q0.to_vec()], &settings).outcome {
         SearchOutcome::Feasible(list) => Solved::Candidates(

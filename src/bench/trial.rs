@@ -11,9 +11,12 @@ use super::strategies::{Context, Strategy, propose};
 use crate::collision::CollisionWorld;
 use crate::dispatch::{AgentCore, ExecutionStatus, Executor};
 use crate::mission::{Cavity, TargetSource, TargetTask};
-use crate::pipeline::{plan_candidates, plan_message, platform_info, tube_obstacle};
-use crate::plan::PlannerSettings;
-use crate::sim::{SimulatedArm, TrackingModel};
+use crate::pipeline::{
+    PlanningProblem, plan_candidates, plan_message, platform_info, tube_obstacle,
+};
+use crate::report::PlanStatus;
+use crate::settings::ExecutionSettings;
+use crate::sim::SimulatedArm;
 use crate::verify::verify;
 
 /// Where a trial stopped.
@@ -164,23 +167,22 @@ pub fn run_trial(
     }
     let mut world = base_world.clone();
     world.add_obstacle(&tube_obstacle(&config.id, &target));
-    let planner = PlannerSettings::from(&mission.planner);
     let plan_started = Instant::now();
-    let attempts = plan_candidates(
+    let problem = PlanningProblem {
         mission,
-        &world,
-        &planner,
-        ctx.q0,
-        &proposal.goals,
-        &target,
-        &config.id,
-    );
+        world: &world,
+        planner: &mission.planner,
+        current: ctx.q0,
+        target: &target,
+        target_id: &config.id,
+    };
+    let attempts = plan_candidates(&problem, &proposal.goals);
     record.plan_s = plan_started.elapsed().as_secs_f64();
     let Some((rank, path)) = attempts.chosen else {
         let free = attempts
             .records
             .iter()
-            .any(|r| r.status == "no_path" || r.status == "timeout");
+            .any(|r| matches!(r.status, PlanStatus::NoPath | PlanStatus::Timeout));
         record.stage = if free {
             Stage::NoPath
         } else {
@@ -190,9 +192,9 @@ pub fn run_trial(
         return record;
     };
     let execute_started = Instant::now();
-    let model = TrackingModel {
+    let model = ExecutionSettings {
         rng_seed: seed,
-        ..TrackingModel::from_spec(&mission.execution, mission.robot.chain.dof())
+        ..mission.execution.clone()
     };
     let mut agent = AgentCore::new(Box::new(SimulatedArm::new(
         platform_info(mission),
@@ -248,6 +250,8 @@ pub fn run_trial(
 ///
 /// # Errors
 /// A message when the robot's self-collision matrix cannot be read.
-pub fn base_world(mission: &crate::mission::Mission) -> Result<Arc<CollisionWorld>, String> {
+pub fn base_world(
+    mission: &crate::mission::Mission,
+) -> Result<Arc<CollisionWorld>, crate::collision::MatrixError> {
     crate::pipeline::mission_world(mission, &mission.platform.scene).map(Arc::new)
 }

@@ -9,7 +9,8 @@ use super::Exit;
 use super::validate::print_errors;
 use crate::dispatch::{AgentCore, AgentServer, Endpoints, PlatformInfo, open};
 use crate::mission::load_platform;
-use crate::sim::{SimulatedArm, TrackingModel};
+use crate::settings::ExecutionSettings;
+use crate::sim::SimulatedArm;
 
 /// Arguments of `cylrun agent`.
 #[derive(Debug, Args)]
@@ -64,7 +65,7 @@ pub fn run(args: &AgentArgs) -> Exit {
         max_plan_age_s: args.max_plan_age,
         ..PlatformInfo::of(&platform, &robot.model.chain)
     };
-    let model = TrackingModel {
+    let model = ExecutionSettings {
         noise_std: vec![args.noise_std; dof],
         bias: vec![0.0; dof],
         rng_seed: args.seed,

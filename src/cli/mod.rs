@@ -4,7 +4,6 @@
 mod agent;
 mod bench;
 mod bench_perception;
-mod dispatch;
 mod perceive;
 mod progress;
 mod render;
@@ -205,7 +204,7 @@ pub fn main() -> Exit {
         (None, Some(spec)) => run::run(
             &spec,
             cli.out.as_deref(),
-            &dispatch::DispatchOverrides {
+            &crate::dispatch::DispatchOverrides {
                 connect: cli.connect,
                 zenoh_config: cli.zenoh_config,
             },

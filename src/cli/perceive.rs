@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use super::Exit;
 use crate::perceive::{Estimate, Inputs, band_overlay, estimate_overlay, find_rim, perceive};
 use crate::robot::Intrinsics;
-use crate::spec::{Length, PerceptionSpec};
+use crate::dsl::Length;
+use crate::settings::PerceptionSettings;
 
 /// Arguments of `cylrun perceive`.
 #[derive(Debug, clap::Args)]
@@ -50,12 +51,12 @@ fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<
 
 /// Perception settings from a YAML file (a mission's `perception` section), checked; the
 /// defaults without one.
-pub(super) fn read_settings(path: Option<&Path>) -> Result<PerceptionSpec, String> {
-    let s = path.map_or(Ok(PerceptionSpec::default()), |p| {
+pub(super) fn read_settings(path: Option<&Path>) -> Result<PerceptionSettings, String> {
+    let s = path.map_or(Ok(PerceptionSettings::default()), |p| {
         read_yaml(p, "perception settings")
     })?;
-    match s.problems().into_iter().next() {
-        Some((field, what)) => Err(format!("perception setting {field}: {what}")),
+    match s.validate().into_vec().into_iter().next() {
+        Some(problem) => Err(problem.message),
         None => Ok(s),
     }
 }
@@ -128,7 +129,7 @@ fn write_debug(
     dir: &Path,
     inputs: &Inputs,
     estimate: Option<&Estimate>,
-    s: &PerceptionSpec,
+    s: &PerceptionSettings,
     ratio: f64,
 ) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
@@ -153,7 +154,7 @@ fn write_debug(
 
 /// Runs `cylrun perceive`.
 pub fn run(args: &PerceiveArgs) -> Exit {
-    let setup = || -> Result<(Intrinsics, PerceptionSpec), String> {
+    let setup = || -> Result<(Intrinsics, PerceptionSettings), String> {
         let k: Intrinsics = read_yaml(&args.camera, "camera")?;
         check_camera(&k, &args.camera)?;
         let s = read_settings(args.settings.as_deref())?;

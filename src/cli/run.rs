@@ -2,12 +2,13 @@
 
 use std::path::{Path, PathBuf};
 
-use super::dispatch::{DispatchOverrides, connect};
 use super::validate::print_errors;
 use super::{Exit, MessageFormat};
+use crate::dispatch::{DispatchOverrides, connect};
 use crate::mission::load_mission;
 use crate::pipeline::{Event, RunOptions, new_run_id, run_mission};
 use crate::report::{Outcome, Report, summary_table};
+use crate::sim::SimulatedArm;
 
 /// The exit code of a finished run.
 pub fn exit_for(report: &Report) -> Exit {
@@ -61,21 +62,24 @@ pub fn run(spec: &Path, out: Option<&Path>, overrides: &DispatchOverrides) -> Ex
         || Path::new("reports").join(&mission.name),
         Path::to_path_buf,
     );
-    let mut link = match connect(&mission, overrides) {
+    let embedded = || Box::new(SimulatedArm::for_mission(&mission)) as _;
+    let platform = &mission.platform.name;
+    let mut link = match connect(&mission.dispatch, platform, overrides, embedded) {
         Ok(link) => link,
-        Err(message) => {
-            eprintln!("cylrun: {message}");
+        Err(e) => {
+            eprintln!("cylrun: {e}");
             return Exit::Dispatch;
         }
     };
     eprintln!("{}", link.description);
     let mut display = progress(mission.targets.len());
     let options = RunOptions {
-        out_dir: &out_dir,
+        out: Some(out_dir.clone()),
+        executor: &mut link.executor,
         progress: &mut display,
         run_id: new_run_id(),
     };
-    match run_mission(&mission, &mut link.executor, options) {
+    match run_mission(&mission, options) {
         Ok(report) => {
             print!("{}", summary_table(&report));
             println!(

@@ -5,7 +5,7 @@ use std::path::Path;
 use super::Exit;
 use crate::dispatch::{CaptureRequest, CaptureResult, ExecutionResult, JointState, Plan};
 use crate::report::Report;
-use crate::spec::{MissionSpec, PlatformSpec, schema_of};
+use crate::dsl::{MissionSpec, PlatformSpec, schema_of};
 
 /// Every published schema: file name and document.
 pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {

@@ -2,14 +2,14 @@
 //! constraint values, margins and timings.
 
 use std::path::Path;
-use std::sync::Arc;
 
 use serde::Serialize;
 
 use super::validate::print_errors;
 use super::{Exit, MessageFormat};
-use crate::mission::load_mission;
-use crate::pipeline::{CandidateReport, Solved, mission_scene, mission_world, solve_target};
+use crate::mission::{Mission, load_mission};
+use crate::pipeline::{Solved, solve_mission};
+use crate::report::CandidateReport;
 use crate::search::SearchStats;
 
 /// One target's result as printed.
@@ -49,66 +49,48 @@ pub fn run(spec: &Path, only: Option<&str>, json: bool) -> Exit {
         );
         return Exit::InvalidInput;
     }
-    let needs_world = mission
-        .targets
-        .iter()
-        .any(|t| t.constraints.scene_clearance_min_m.is_some());
-    let world = if needs_world {
-        match mission_world(&mission, &mission_scene(&mission)) {
-            Ok(w) => Some(Arc::new(w)),
-            Err(e) => {
-                eprintln!("cylrun: {e}");
-                return Exit::InvalidInput;
-            }
-        }
-    } else {
-        None
+    let mission = match only {
+        Some(id) => Mission {
+            targets: mission.targets.into_iter().filter(|t| t.id == id).collect(),
+            ..mission
+        },
+        None => mission,
     };
-    let mut current = mission
-        .survey
-        .clone()
-        .unwrap_or_else(|| mission.start.clone());
-    let mut reports = Vec::new();
-    let mut all_feasible = true;
-    for task in &mission.targets {
-        let Some(target) = task.known_target() else {
-            continue;
-        };
-        let solution = solve_target(&mission, task, target, &current, world.clone());
-        let candidates = solution.candidate_reports();
-        let (outcome, violated, best_infeasible) = match &solution.outcome {
-            Solved::Candidates(list) => {
-                if let Some(first) = list.first()
-                    && only.is_none_or(|id| id == task.id)
-                {
-                    current = first.candidate.q.clone();
-                }
-                ("feasible", Vec::new(), None)
-            }
-            Solved::NoFeasibleView { best, violated } => {
-                all_feasible = false;
-                (
-                    "no_feasible_view",
-                    violated.clone(),
-                    Some(solution.report(0, best, None)),
-                )
-            }
-        };
-        if only.is_some_and(|id| id != task.id) {
-            continue;
+    let solutions = match solve_mission(&mission) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("cylrun: {e}");
+            return Exit::InvalidInput;
         }
-        reports.push(TargetReport {
-            id: task.id.clone(),
-            outcome,
-            violated,
-            start_joints_rad: solution.graph.q_ref().to_vec(),
-            candidates,
-            best_infeasible,
-            search: solution.stats.clone(),
-            search_ms: solution.search_s * 1e3,
-            refine_ms: solution.refine_s * 1e3,
-        });
-    }
+    };
+    let mut all_feasible = true;
+    let reports: Vec<TargetReport> = solutions
+        .iter()
+        .map(|solution| {
+            let (outcome, violated, best_infeasible) = match &solution.outcome {
+                Solved::Candidates(_) => ("feasible", Vec::new(), None),
+                Solved::NoFeasibleView { best, violated } => {
+                    all_feasible = false;
+                    (
+                        "no_feasible_view",
+                        violated.clone(),
+                        Some(solution.report(0, best, None)),
+                    )
+                }
+            };
+            TargetReport {
+                id: solution.target_id.clone(),
+                outcome,
+                violated,
+                start_joints_rad: solution.graph.q_ref().to_vec(),
+                candidates: solution.candidate_reports(),
+                best_infeasible,
+                search: solution.stats.clone(),
+                search_ms: solution.search_s * 1e3,
+                refine_ms: solution.refine_s * 1e3,
+            }
+        })
+        .collect();
     if json {
         println!(
             "{}",

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::{Exit, MessageFormat};
 use crate::mission::{load_mission, load_platform};
-use crate::spec::{SpecError, render_github, render_human, render_json};
+use crate::dsl::{SpecError, render_github, render_human, render_json};
 
 /// What a YAML file declares itself to be.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -4,8 +4,10 @@
 //! Used by the constraint graph (a clearance term at the goal) and by the planner (free
 //! states and edges). Queries take the chain frames from FK and allocate nothing.
 
+mod derive;
 mod matrix;
 mod world;
 
-pub use matrix::{DisabledPair, Reason, SelfCollisionMatrix, derive_matrix};
+pub use derive::derive_matrix;
+pub use matrix::{DisabledPair, MatrixError, Reason, SelfCollisionMatrix};
 pub use world::{CollisionWorld, Contact, obstacle_shape, to_pose};

@@ -10,8 +10,8 @@ use super::check::check_plan;
 use super::messages::{
     ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, now_unix_s,
 };
-use crate::dispatch::PlatformInfo;
-use crate::sim::Driver;
+use super::check::PlatformInfo;
+use super::driver::Driver;
 
 /// One platform's agent logic.
 pub struct AgentCore {
@@ -93,10 +93,10 @@ impl AgentCore {
         };
         match driver.capture() {
             Ok(capture) => CaptureResult::captured(&request.request_id, &capture),
-            Err(message) => CaptureResult::refused(
+            Err(error) => CaptureResult::refused(
                 &request.request_id,
                 CaptureStatus::Unavailable,
-                message,
+                error.to_string(),
                 driver.state(),
             ),
         }

@@ -98,6 +98,33 @@ fn encode_gray(img: &GrayImage) -> String {
     STANDARD.encode(bytes.into_inner())
 }
 
+/// A capture reply whose images cannot be used.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum DecodeError {
+    /// An image field is not base64.
+    #[error("{what}: not base64: {reason}")]
+    Base64 {
+        /// Which image.
+        what: &'static str,
+        /// The decoder's message.
+        reason: String,
+    },
+    /// An image is not a PNG.
+    #[error("{what}: {reason}")]
+    Png {
+        /// Which image.
+        what: &'static str,
+        /// The decoder's message.
+        reason: String,
+    },
+    /// The capture has no masks for a target.
+    #[error("the capture has no masks for `{target_id}`")]
+    NoMasks {
+        /// The target.
+        target_id: String,
+    },
+}
+
 impl CaptureResult {
     /// The message for a capture.
     pub fn captured(request_id: &str, c: &Capture) -> Self {
@@ -145,20 +172,27 @@ impl CaptureResult {
     /// Decodes the image and the masks of `target_id`.
     ///
     /// # Errors
-    /// A message when a PNG is missing or cannot be decoded.
-    pub fn decode(&self, target_id: &str) -> Result<(RgbImage, GrayImage, GrayImage), String> {
-        let png = |b64: &str, what: &str| -> Result<image::DynamicImage, String> {
-            let bytes = STANDARD
-                .decode(b64)
-                .map_err(|e| format!("{what}: not base64: {e}"))?;
-            image::load_from_memory_with_format(&bytes, ImageFormat::Png)
-                .map_err(|e| format!("{what}: {e}"))
+    /// [`DecodeError`] when a PNG is missing or cannot be decoded.
+    pub fn decode(&self, target_id: &str) -> Result<(RgbImage, GrayImage, GrayImage), DecodeError> {
+        let png = |b64: &str, what: &'static str| -> Result<image::DynamicImage, DecodeError> {
+            let bytes = STANDARD.decode(b64).map_err(|e| DecodeError::Base64 {
+                what,
+                reason: e.to_string(),
+            })?;
+            image::load_from_memory_with_format(&bytes, ImageFormat::Png).map_err(|e| {
+                DecodeError::Png {
+                    what,
+                    reason: e.to_string(),
+                }
+            })
         };
         let mask = self
             .masks
             .iter()
             .find(|m| m.target_id == target_id)
-            .ok_or_else(|| format!("the capture has no masks for `{target_id}`"))?;
+            .ok_or_else(|| DecodeError::NoMasks {
+                target_id: target_id.to_owned(),
+            })?;
         Ok((
             png(&self.image_png, "image")?.to_rgb8(),
             png(&mask.body_png, "body mask")?.to_luma8(),

@@ -91,12 +91,14 @@ impl ZenohExecutor {
     /// Asks the agent to stop the running plan at its next waypoint.
     ///
     /// # Errors
-    /// Zenoh's message.
-    pub fn cancel(&self) -> Result<(), String> {
+    /// A [`DispatchFailure`] with Zenoh's message.
+    pub fn cancel(&self) -> Result<(), DispatchFailure> {
         self.session
             .put(self.keys.cancel(), "cancel")
             .wait()
-            .map_err(|e| e.to_string())
+            .map_err(|e| DispatchFailure {
+                message: format!("cannot publish cancel: {e}"),
+            })
     }
 
     fn lost(&self) -> DispatchFailure {

@@ -6,18 +6,26 @@ mod agent;
 mod capture;
 mod check;
 mod client;
+mod connect;
+mod driver;
 mod messages;
 mod runner;
 mod serve;
 mod transport;
 
 pub use agent::AgentCore;
-pub use capture::{Capture, CaptureMask, CaptureRequest, CaptureResult, CaptureStatus};
+pub use capture::{
+    Capture, CaptureMask, CaptureRequest, CaptureResult, CaptureStatus, DecodeError,
+};
 pub use check::{PlatformInfo, Refusal, check_plan};
 pub use client::{ClientSettings, ZenohExecutor};
+pub use connect::{ConnectError, DispatchOverrides, Link, connect};
+pub use driver::{CaptureError, Driver};
 pub use messages::{
     ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, TrackingStats, now_unix_s,
 };
 pub use runner::{DispatchFailure, Executor};
 pub use serve::AgentServer;
-pub use transport::{Endpoints, Keys, free_loopback_port, open, session_config};
+pub use transport::{
+    Endpoints, Keys, TransportError, free_loopback_port, open, session_config,
+};

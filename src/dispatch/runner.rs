@@ -5,7 +5,8 @@ use super::capture::{CaptureRequest, CaptureResult};
 use super::messages::{ExecutionResult, Plan};
 
 /// A dispatch failure: the plan did not reach the platform, or no answer came back.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
 pub struct DispatchFailure {
     /// What happened.
     pub message: String,

@@ -13,7 +13,7 @@ use zenoh::session::Session;
 use super::agent::AgentCore;
 use super::capture::{CaptureRequest, CaptureResult, CaptureStatus};
 use super::messages::{ExecutionResult, ExecutionStatus, PROTOCOL_VERSION, Plan, now_unix_s};
-use super::transport::Keys;
+use super::transport::{Keys, TransportError};
 
 /// A serving agent; dropping it withdraws the token and closes the session.
 pub struct AgentServer {
@@ -47,77 +47,61 @@ impl AgentServer {
     ///
     /// # Errors
     /// Zenoh's message when a declaration fails.
-    pub fn start(session: Session, core: Arc<AgentCore>, prefix: &str) -> Result<Self, String> {
+    pub fn start(
+        session: Session,
+        core: Arc<AgentCore>,
+        prefix: &str,
+    ) -> Result<Self, TransportError> {
         let keys = Keys::new(prefix, &core.info().name);
+        let declare = |key: String| move |e: zenoh::Error| TransportError::Declare {
+            key,
+            reason: e.to_string(),
+        };
         let publisher = Arc::new(
             session
                 .declare_publisher(keys.joint_states())
                 .wait()
-                .map_err(|e| format!("declare {}: {e}", keys.joint_states()))?,
+                .map_err(declare(keys.joint_states()))?,
         );
         let handler_core = core.clone();
-        let execute = session
-            .declare_queryable(keys.execute())
-            .callback(move |query| {
-                let core = handler_core.clone();
-                let publisher = publisher.clone();
-                std::thread::spawn(move || {
-                    let bytes = query
-                        .payload()
-                        .map(|p| p.to_bytes().into_owned())
-                        .unwrap_or_default();
-                    let result = match serde_json::from_slice::<Plan>(&bytes) {
-                        Ok(plan) => core.handle(&plan, &mut |state| {
-                            if let Ok(json) = serde_json::to_vec(&state) {
-                                let _ = publisher.put(json).wait();
-                            }
-                        }),
-                        Err(e) => malformed(format!("malformed plan: {e}")),
-                    };
-                    let body = serde_json::to_vec(&result).unwrap_or_default();
-                    if let Err(e) = query.reply(query.key_expr().clone(), body).wait() {
-                        tracing::warn!("cannot reply to {}: {e}", query.key_expr());
+        let execute = serve_json(&session, keys.execute(), move |request: Result<Plan, _>| {
+            match request {
+                Ok(plan) => handler_core.handle(&plan, &mut |state| {
+                    if let Ok(json) = serde_json::to_vec(&state) {
+                        let _ = publisher.put(json).wait();
                     }
-                });
-            })
-            .wait()
-            .map_err(|e| format!("declare {}: {e}", keys.execute()))?;
+                }),
+                Err(e) => malformed(format!("malformed plan: {e}")),
+            }
+        })?;
         let capture_core = core.clone();
-        let capture = session
-            .declare_queryable(keys.capture())
-            .callback(move |query| {
-                let core = capture_core.clone();
-                std::thread::spawn(move || {
-                    let bytes = query
-                        .payload()
-                        .map(|p| p.to_bytes().into_owned())
-                        .unwrap_or_default();
-                    let result = match serde_json::from_slice::<CaptureRequest>(&bytes) {
-                        Ok(request) => core.capture(&request),
-                        Err(e) => CaptureResult::refused(
-                            "",
-                            CaptureStatus::Unavailable,
-                            format!("malformed capture request: {e}"),
-                            Vec::new(),
-                        ),
-                    };
-                    let body = serde_json::to_vec(&result).unwrap_or_default();
-                    let _ = query.reply(query.key_expr().clone(), body).wait();
-                });
-            })
-            .wait()
-            .map_err(|e| format!("declare {}: {e}", keys.capture()))?;
+        let capture = serve_json(
+            &session,
+            keys.capture(),
+            move |request: Result<CaptureRequest, _>| match request {
+                Ok(request) => capture_core.capture(&request),
+                Err(e) => CaptureResult::refused(
+                    "",
+                    CaptureStatus::Unavailable,
+                    format!("malformed capture request: {e}"),
+                    Vec::new(),
+                ),
+            },
+        )?;
         let cancel_core = core.clone();
         let cancel = session
             .declare_subscriber(keys.cancel())
             .callback(move |_| cancel_core.cancel())
             .wait()
-            .map_err(|e| format!("declare {}: {e}", keys.cancel()))?;
+            .map_err(declare(keys.cancel()))?;
         let token = session
             .liveliness()
             .declare_token(keys.agent())
             .wait()
-            .map_err(|e| format!("declare the liveliness token {}: {e}", keys.agent()))?;
+            .map_err(|e| TransportError::Token {
+                key: keys.agent(),
+                reason: e.to_string(),
+            })?;
         Ok(Self {
             core,
             keys,
@@ -143,4 +127,39 @@ impl AgentServer {
     pub fn session(&self) -> &Session {
         &self.session
     }
+}
+
+/// Declares a queryable on `key` whose JSON requests `answer` turns into JSON replies, each
+/// query on its own thread (so a long execution never holds up the next query's answer).
+fn serve_json<Request, Reply>(
+    session: &Session,
+    key: String,
+    answer: impl Fn(Result<Request, serde_json::Error>) -> Reply + Send + Sync + 'static,
+) -> Result<Queryable<()>, TransportError>
+where
+    Request: serde::de::DeserializeOwned,
+    Reply: serde::Serialize,
+{
+    let answer = Arc::new(answer);
+    session
+        .declare_queryable(&key)
+        .callback(move |query| {
+            let answer = answer.clone();
+            std::thread::spawn(move || {
+                let bytes = query
+                    .payload()
+                    .map(|p| p.to_bytes().into_owned())
+                    .unwrap_or_default();
+                let reply = answer(serde_json::from_slice::<Request>(&bytes));
+                let body = serde_json::to_vec(&reply).unwrap_or_default();
+                if let Err(e) = query.reply(query.key_expr().clone(), body).wait() {
+                    tracing::warn!("cannot reply to {}: {e}", query.key_expr());
+                }
+            });
+        })
+        .wait()
+        .map_err(|e| TransportError::Declare {
+            key,
+            reason: e.to_string(),
+        })
 }

@@ -77,14 +77,66 @@ fn json_list(items: &[String]) -> String {
     serde_json::to_string(items).unwrap_or_else(|_| "[]".to_owned())
 }
 
+/// A Zenoh session that cannot be configured or opened, or a key that cannot be declared.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TransportError {
+    /// The configuration file cannot be read or parsed.
+    #[error("Zenoh configuration `{}`: {reason}", path.display())]
+    ConfigFile {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Zenoh's message.
+        reason: String,
+    },
+    /// A configuration value was rejected.
+    #[error("{what}: {reason}")]
+    ConfigValue {
+        /// Which value.
+        what: String,
+        /// Zenoh's message.
+        reason: String,
+    },
+    /// The session could not be opened (e.g. an endpoint cannot be bound).
+    #[error("cannot open a Zenoh session: {reason}")]
+    Open {
+        /// Zenoh's message.
+        reason: String,
+    },
+    /// A publisher, subscriber or queryable could not be declared.
+    #[error("declare {key}: {reason}")]
+    Declare {
+        /// The key expression.
+        key: String,
+        /// Zenoh's message.
+        reason: String,
+    },
+    /// The liveliness token could not be declared.
+    #[error("declare the liveliness token {key}: {reason}")]
+    Token {
+        /// The key expression.
+        key: String,
+        /// Zenoh's message.
+        reason: String,
+    },
+}
+
+fn value_error<E: std::fmt::Display>(what: String) -> impl FnOnce(E) -> TransportError {
+    move |e| TransportError::ConfigValue {
+        what,
+        reason: e.to_string(),
+    }
+}
+
 /// The session configuration for `endpoints`.
 ///
 /// # Errors
-/// A message when the configuration file cannot be read or a value is rejected.
-pub fn session_config(endpoints: &Endpoints) -> Result<Config, String> {
+/// [`TransportError`] when the configuration file cannot be read or a value is rejected.
+pub fn session_config(endpoints: &Endpoints) -> Result<Config, TransportError> {
     let mut config = match &endpoints.config_file {
-        Some(path) => Config::from_file(path)
-            .map_err(|e| format!("Zenoh configuration `{}`: {e}", path.display()))?,
+        Some(path) => Config::from_file(path).map_err(|e| TransportError::ConfigFile {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?,
         None => {
             let mut c = Config::default();
             for (key, value) in [
@@ -93,7 +145,7 @@ pub fn session_config(endpoints: &Endpoints) -> Result<Config, String> {
                 ("scouting/gossip/enabled", "false"),
             ] {
                 c.insert_json5(key, value)
-                    .map_err(|e| format!("Zenoh configuration {key}: {e}"))?;
+                    .map_err(value_error(format!("Zenoh configuration {key}")))?;
             }
             c
         }
@@ -101,12 +153,12 @@ pub fn session_config(endpoints: &Endpoints) -> Result<Config, String> {
     if !endpoints.listen.is_empty() {
         config
             .insert_json5("listen/endpoints", &json_list(&endpoints.listen))
-            .map_err(|e| format!("listen endpoints: {e}"))?;
+            .map_err(value_error("listen endpoints".to_owned()))?;
     }
     if !endpoints.connect.is_empty() {
         config
             .insert_json5("connect/endpoints", &json_list(&endpoints.connect))
-            .map_err(|e| format!("connect endpoints: {e}"))?;
+            .map_err(value_error("connect endpoints".to_owned()))?;
     }
     Ok(config)
 }
@@ -114,12 +166,12 @@ pub fn session_config(endpoints: &Endpoints) -> Result<Config, String> {
 /// Opens a session.
 ///
 /// # Errors
-/// Zenoh's message, e.g. when an endpoint cannot be bound.
-pub fn open(endpoints: &Endpoints) -> Result<Session, String> {
+/// [`TransportError`], e.g. when an endpoint cannot be bound.
+pub fn open(endpoints: &Endpoints) -> Result<Session, TransportError> {
     let config = session_config(endpoints)?;
-    zenoh::open(config)
-        .wait()
-        .map_err(|e| format!("cannot open a Zenoh session: {e}"))
+    zenoh::open(config).wait().map_err(|e| TransportError::Open {
+        reason: e.to_string(),
+    })
 }
 
 /// A free TCP port on loopback (bound and released; for the embedded agent).

@@ -12,7 +12,7 @@ use super::objective::Objective;
 use crate::collision::CollisionWorld;
 use crate::observe::{Constraints, Target, gaze_error_of, optical_axis};
 use crate::robot::{Chain, Iso};
-use crate::spec::{HardWeightsSpec, QualityWeightsSpec};
+use crate::settings::{HardWeights, QualityWeights};
 
 /// The values of every term at one state (all SI; a term a mission did not add is `None`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -136,9 +136,9 @@ pub struct Graph {
     /// The observation constraints.
     pub constraints: Constraints,
     /// Hard-cost weights.
-    pub hard: HardWeightsSpec,
+    pub hard: HardWeights,
     /// Quality-cost weights.
-    pub quality: QualityWeightsSpec,
+    pub quality: QualityWeights,
     q_ref: Vec<f64>,
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -166,9 +166,9 @@ pub struct GraphInput<'a> {
     /// Indices of the wrist joints.
     pub wrist_joints: &'a [usize],
     /// Hard-cost weights.
-    pub hard: HardWeightsSpec,
+    pub hard: HardWeights,
     /// Quality-cost weights.
-    pub quality: QualityWeightsSpec,
+    pub quality: QualityWeights,
     /// The scene for the optional clearance term.
     pub world: Option<Arc<CollisionWorld>>,
 }
@@ -211,8 +211,8 @@ impl Graph {
             constraints: task.constraints.clone(),
             q_ref,
             wrist_joints: &mission.wrist_joints,
-            hard: mission.solver.weights.hard.clone(),
-            quality: mission.solver.weights.quality.clone(),
+            hard: mission.weights.hard.clone(),
+            quality: mission.weights.quality.clone(),
             world,
         })
     }

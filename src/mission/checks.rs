@@ -3,7 +3,8 @@
 use nalgebra::{Quaternion, Rotation3, Translation3, UnitQuaternion};
 
 use crate::robot::{Chain, Iso};
-use crate::spec::{Anchor, Angle, ErrorKind, PoseSpec, SourceFile, SpecError};
+use crate::settings::{ProblemKind, Problems};
+use crate::dsl::{Anchor, Angle, ErrorKind, PoseSpec, SourceFile, SpecError};
 
 /// Collects errors about one file.
 pub struct Checker<'a> {
@@ -49,44 +50,44 @@ impl Checker<'_> {
 
     /// `value > 0` (finite).
     pub fn positive(&mut self, pointer: &str, value: f64, what: &str) -> bool {
-        let ok = value.is_finite() && value > 0.0;
-        if !ok {
-            self.error(
-                ErrorKind::NonPositive,
-                pointer,
-                format!("{what} must be positive, got {value}"),
-                "a positive value",
-            );
-        }
+        let mut p = Problems::default();
+        let ok = p.positive(pointer, value, what);
+        self.problems("", p);
         ok
     }
 
     /// `value ≥ 0` (finite).
     pub fn non_negative(&mut self, pointer: &str, value: f64, what: &str) -> bool {
-        let ok = value.is_finite() && value >= 0.0;
-        if !ok {
-            self.error(
-                ErrorKind::NonPositive,
-                pointer,
-                format!("{what} must not be negative, got {value}"),
-                "zero or a positive value",
-            );
-        }
+        let mut p = Problems::default();
+        let ok = p.non_negative(pointer, value, what);
+        self.problems("", p);
         ok
     }
 
     /// `value` finite (non-finite YAML scalars are caught at load; this guards computed ones).
     pub fn finite(&mut self, pointer: &str, value: f64, what: &str) -> bool {
-        let ok = value.is_finite();
-        if !ok {
-            self.error(
-                ErrorKind::NonFinite,
-                pointer,
-                format!("{what} is not a finite number"),
-                "a finite number",
-            );
-        }
+        let mut p = Problems::default();
+        let ok = p.finite(pointer, value, what);
+        self.problems("", p);
         ok
+    }
+
+    /// Records settings problems found below the node at `section` (a JSON pointer).
+    pub fn problems(&mut self, section: &str, problems: Problems) {
+        for p in problems.into_vec() {
+            let kind = match p.kind {
+                ProblemKind::NonPositive => ErrorKind::NonPositive,
+                ProblemKind::NonFinite => ErrorKind::NonFinite,
+                ProblemKind::OutOfRange => ErrorKind::OutOfRange,
+                ProblemKind::DiameterOrder => ErrorKind::DiameterOrder,
+            };
+            let pointer = if section.is_empty() {
+                p.field
+            } else {
+                format!("{section}/{}", p.field)
+            };
+            self.error(kind, &pointer, p.message, p.expected);
+        }
     }
 
     /// A rigid transform from a pose spec.

@@ -7,7 +7,7 @@ use super::checks::Checker;
 use super::robot::{CompiledRobot, Layer, compile_robot, relative_to};
 use crate::platform::{Geometry, MotionLimits, Obstacle, Platform};
 use crate::robot::Iso;
-use crate::spec::{
+use crate::dsl::{
     ErrorKind, GeometrySpec, Loaded, ObstacleSpec, PlatformSpec, RobotSpec, SourceFile, SpecError,
     load_platform_spec,
 };

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use super::checks::Checker;
 use crate::robot::{Intrinsics, RobotModel, UrdfError, load_chain};
-use crate::spec::{ErrorKind, PostureRef, RobotSpec, SourceFile, SpecError};
+use crate::dsl::{ErrorKind, PostureRef, RobotSpec, SourceFile, SpecError};
 
 /// A value with the file and node it came from.
 pub struct Sourced<'a, T> {
@@ -100,7 +100,7 @@ pub fn compile_robot(
                 ErrorKind::Schema,
                 platform.file,
                 &platform.pointer,
-                crate::spec::Anchor::Key,
+                crate::dsl::Anchor::Key,
                 format!("no `robot.{name}`: neither the platform nor the mission gives {what}"),
                 format!("a robot section with `{name}`"),
             )
@@ -205,7 +205,7 @@ pub fn compile_robot(
             let pointer = format!(
                 "{}/postures/{}",
                 layer.pointer,
-                crate::spec::escape_segment(name)
+                crate::dsl::escape_segment(name)
             );
             let mut check = Checker {
                 file: layer.file,

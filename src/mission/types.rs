@@ -7,8 +7,10 @@ use nalgebra::{Unit, Vector3};
 use crate::observe::{Constraints, Target};
 use crate::platform::Platform;
 use crate::robot::RobotModel;
-use crate::spec::{
-    BenchSpec, DispatchSpec, ExecutionSpec, PerceptionSpec, PlannerSpec, SolverSpec, SourceFile,
+use crate::dsl::SourceFile;
+use crate::settings::{
+    BenchSettings, DispatchSettings, ExecutionSettings, PerceptionSettings, PlannerSettings,
+    RefineSettings, SearchSettings, Weights,
 };
 
 /// A mission ready to run.
@@ -36,22 +38,36 @@ pub struct Mission {
     pub targets: Vec<TargetTask>,
     /// The mission-wide observation constraints (for targets made at run time).
     pub defaults: Constraints,
-    /// Solver settings, validated.
-    pub solver: SolverSpec,
+    /// Search settings, validated.
+    pub search: SearchSettings,
+    /// Refinement settings, validated.
+    pub refine: RefineSettings,
+    /// Cost weights, validated.
+    pub weights: Weights,
     /// Indices of the joints counted in E_wrist.
     pub wrist_joints: Vec<usize>,
     /// Extra seed centres besides the current state.
     pub seed_around: Vec<Vec<f64>>,
     /// Planner settings, validated.
-    pub planner: PlannerSpec,
-    /// Simulated execution settings, validated.
-    pub execution: ExecutionSpec,
+    pub planner: PlannerSettings,
+    /// Simulated execution settings, validated, one value per joint.
+    pub execution: ExecutionSettings,
     /// Dispatch settings, validated.
-    pub dispatch: DispatchSpec,
+    pub dispatch: DispatchSettings,
     /// Perception settings.
-    pub perception: PerceptionSpec,
+    pub perception: PerceptionSettings,
     /// Benchmark settings, when the spec has them.
-    pub bench: Option<BenchSpec>,
+    pub bench: Option<BenchSettings>,
+}
+
+impl Mission {
+    /// Whether any target has the scene-clearance term: its search then needs the collision
+    /// world, not only the planner.
+    pub fn needs_scene_clearance(&self) -> bool {
+        self.targets
+            .iter()
+            .any(|t| t.constraints.scene_clearance_min_m.is_some())
+    }
 }
 
 /// The dimensions of a capped tube.

@@ -8,7 +8,7 @@ use imageproc::morphology::erode;
 use serde::{Deserialize, Serialize};
 
 use super::ellipse::Ellipse;
-use crate::spec::PerceptionSpec;
+use crate::settings::PerceptionSettings;
 
 /// The body's image centre and dominant longitudinal direction (PCA of the mask pixels).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -149,7 +149,7 @@ pub fn side_lines(
     rim: &Ellipse,
     b: &Body,
     outer_over_inner: f64,
-    s: &PerceptionSpec,
+    s: &PerceptionSettings,
 ) -> Option<((f64, f64), f64, [Line; 2])> {
     // Silhouette boundary pixels away from the rim.
     let inner = erode(body_mask, Norm::LInf, 1);

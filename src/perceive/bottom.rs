@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use super::ellipse::Ellipse;
 use super::rim::refine_mask;
 use crate::robot::Intrinsics;
-use crate::spec::PerceptionSpec;
+use crate::settings::PerceptionSettings;
 
 /// The bottom circle that best explains the edges inside the opening.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -38,7 +38,7 @@ const SAMPLES: usize = 96;
 const CAP_PX: f64 = 3.0;
 
 /// The edges inside the opening, away from the rim, and their squared distance transform.
-fn interior_distances(gray: &GrayImage, opening: &GrayImage, s: &PerceptionSpec) -> Vec<f64> {
+fn interior_distances(gray: &GrayImage, opening: &GrayImage, s: &PerceptionSettings) -> Vec<f64> {
     let inside = erode(&refine_mask(opening, s.mask_cleanup_px), Norm::LInf, 3);
     let canny = imageproc::edges::canny(gray, s.canny_low, s.canny_high.max(s.canny_low));
     let edges = GrayImage::from_fn(gray.width(), gray.height(), |x, y| {
@@ -141,21 +141,38 @@ impl Matcher<'_> {
     }
 }
 
-/// Fits the axis from the bottom circle, given the rim ellipse `rim`, the opening centre `c`
-/// and a prior axis (camera frame, into the cavity) of a cavity of `radius` and `length`.
-/// `None` when too little of the bottom is visible or no circle matches the edges.
-#[allow(clippy::too_many_arguments)]
+/// What the bottom fit starts from: the rim's ellipse and the cavity it belongs to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BottomPrior {
+    /// The rim ellipse found in the image.
+    pub rim: Ellipse,
+    /// The opening centre, camera frame, m.
+    pub centre: Vector3<f64>,
+    /// The prior axis, camera frame, into the cavity.
+    pub axis: Vector3<f64>,
+    /// r_in, m.
+    pub radius: f64,
+    /// L, m.
+    pub length: f64,
+}
+
+/// Fits the axis from the bottom circle, starting from `prior`. `None` when too little of the
+/// bottom is visible or no circle matches the edges.
 pub fn axis_from_bottom(
     gray: &GrayImage,
     opening: &GrayImage,
-    rim: &Ellipse,
-    c: &Vector3<f64>,
-    prior: &Vector3<f64>,
+    prior: &BottomPrior,
     k: &Intrinsics,
-    radius: f64,
-    length: f64,
-    s: &PerceptionSpec,
+    s: &PerceptionSettings,
 ) -> Option<BottomFit> {
+    let BottomPrior {
+        rim,
+        centre: c,
+        axis: prior,
+        radius,
+        length,
+    } = prior;
+    let (radius, length) = (*radius, *length);
     let margin = 3.0;
     if rim.minor <= 4.0 * margin {
         return None;

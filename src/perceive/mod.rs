@@ -7,7 +7,7 @@
 //! squares ([`rim`]); eq:ellipse_geometry; two bounded centre corrections and their 3-D
 //! hypotheses (eq:center_candidates_2d, eq:center_candidates_3d, eq:axis_candidates, [`pose`]);
 //! body cues, side-generator lines and the selection (eq:body_cues, eq:side_score,
-//! eq:disambiguation, [`body`]). Every gate and weight is a [`PerceptionSpec`] setting.
+//! eq:disambiguation, [`body`]). Every gate and weight is a [`PerceptionSettings`] setting.
 //! Failures are reported reasons, never panics.
 
 mod body;
@@ -21,7 +21,7 @@ mod rim;
 use serde::{Deserialize, Serialize};
 
 pub use body::{Body, Line, body, body_cues, side_lines};
-pub use bottom::{BottomFit, axis_from_bottom};
+pub use bottom::{BottomFit, BottomPrior, axis_from_bottom};
 pub use ellipse::{Conic, Ellipse, fit_ellipse};
 pub use input::Inputs;
 pub use overlay::{band_overlay, estimate_overlay};
@@ -32,7 +32,7 @@ pub use pose::{
 pub use rim::{Rim, binary, find_rim, refine_mask, rim_band};
 
 use crate::robot::Intrinsics;
-use crate::spec::{PerceptionSpec, PoseModel};
+use crate::settings::{PerceptionSettings, PoseModel};
 
 /// Why perception gave no estimate.
 #[derive(
@@ -121,7 +121,7 @@ fn decide(
     k: &Intrinsics,
     d: f64,
     outer_over_inner: f64,
-    s: &PerceptionSpec,
+    s: &PerceptionSettings,
 ) -> Result<Estimate, Failure> {
     let geometry = ellipse_geometry(&ellipse, k, d);
     let mut warnings = Vec::new();
@@ -213,7 +213,7 @@ pub fn perceive(
     k: &Intrinsics,
     d: f64,
     outer_over_inner: f64,
-    s: &PerceptionSpec,
+    s: &PerceptionSettings,
 ) -> Result<Estimate, Failure> {
     inputs.check()?;
     let gray = inputs.gray();
@@ -244,7 +244,7 @@ pub fn perceive_naive(inputs: &Inputs, k: &Intrinsics, d: f64) -> Result<Estimat
         .map(|(x, y, _)| (f64::from(x), f64::from(y)))
         .collect();
     let (ellipse, _) = fit_ellipse(&contour).ok_or(Failure::NoEllipse)?;
-    let naive = PerceptionSpec {
+    let naive = PerceptionSettings {
         pose: PoseModel::Paper,
         center_kc: 0.0,
         axis_from_viewing_ray: false,
@@ -252,7 +252,7 @@ pub fn perceive_naive(inputs: &Inputs, k: &Intrinsics, d: f64) -> Result<Estimat
         w_center: 0.0,
         w_axis: 0.0,
         side_quality_min: f64::INFINITY,
-        ..PerceptionSpec::default()
+        ..PerceptionSettings::default()
     };
     decide(ellipse, 1.0, inputs, k, d, 1.0, &naive)
 }

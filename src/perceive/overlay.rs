@@ -6,7 +6,7 @@ use imageproc::drawing::{draw_cross_mut, draw_line_segment_mut};
 
 use super::rim::{Rim, refine_mask, rim_band};
 use super::{Estimate, Inputs};
-use crate::spec::PerceptionSpec;
+use crate::settings::PerceptionSettings;
 
 const ARC_COLOURS: [[u8; 3]; 6] = [
     [255, 200, 0],
@@ -18,7 +18,7 @@ const ARC_COLOURS: [[u8; 3]; 6] = [
 ];
 
 /// The band tinted blue over the image, edges coloured by arc.
-pub fn band_overlay(inputs: &Inputs, rim: &Rim, s: &PerceptionSpec) -> RgbImage {
+pub fn band_overlay(inputs: &Inputs, rim: &Rim, s: &PerceptionSettings) -> RgbImage {
     let band = rim_band(
         &refine_mask(&inputs.opening, s.mask_cleanup_px),
         rim.band_px,

@@ -7,7 +7,7 @@ use imageproc::distance_transform::Norm;
 use imageproc::morphology::{close, dilate, erode, open};
 
 use super::ellipse::{Conic, Ellipse, fit_ellipse};
-use crate::spec::PerceptionSpec;
+use crate::settings::PerceptionSettings;
 
 /// The chosen rim ellipse with its score and what it was found from.
 #[derive(Clone, Debug)]
@@ -125,7 +125,7 @@ struct Scorer<'a> {
     hidden: Option<&'a GrayImage>,
     /// Where the crop the scorer sees lies in the image.
     frame: Frame,
-    s: &'a PerceptionSpec,
+    s: &'a PerceptionSettings,
 }
 
 /// A crop of the image: its origin in the image and the image's size.
@@ -434,7 +434,7 @@ pub fn find_rim(
     gray: &GrayImage,
     mask: &GrayImage,
     body: &GrayImage,
-    s: &PerceptionSpec,
+    s: &PerceptionSettings,
     outer_over_inner: f64,
 ) -> Option<Rim> {
     let union = GrayImage::from_fn(mask.width(), mask.height(), |x, y| {
@@ -463,7 +463,7 @@ fn find_rim_in(
     mask: &GrayImage,
     body: &GrayImage,
     frame: Frame,
-    s: &PerceptionSpec,
+    s: &PerceptionSettings,
     outer_over_inner: f64,
 ) -> Option<Rim> {
     let refined = refine_mask(mask, s.mask_cleanup_px);

@@ -1,15 +1,21 @@
 //! The per-target pipeline of the main job: source → search → refine → plan → execute →
-//! verify, and the pieces `cylrun solve` uses on their own.
+//! verify, each stage returning a typed value that `report::target_report` turns into the
+//! target's record; and the pieces `cylrun solve` and the benchmarks use on their own.
 
+mod captures;
+mod motion;
+mod planning;
 mod run;
+mod second_look;
 mod solve;
 mod source;
+mod target;
+mod visit;
 mod world;
 
-pub use run::{
-    Event, PlanAttempts, RunError, RunOptions, new_run_id, plan_candidates, plan_message,
-    platform_info, run_mission,
-};
-pub use solve::{CandidateReport, RefinementReport, Solution, Solved, solve_target};
-pub use source::{PerceptionRecord, Resolved, from_capture, from_files};
+pub use motion::plan_message;
+pub use planning::{PlanAttempts, PlanningProblem, plan_candidates};
+pub use run::{Event, RunError, RunOptions, new_run_id, platform_info, run_mission};
+pub use solve::{Solution, Solved, solve_mission, solve_target};
+pub use source::{ImageFolder, Resolved, SourceFailure, from_capture, from_files};
 pub use world::{mission_scene, mission_world, tube_obstacle};

@@ -3,18 +3,20 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use serde::{Deserialize, Serialize};
-
-use crate::collision::CollisionWorld;
-use crate::graph::{Cost, Graph, TermValue};
+use crate::collision::{CollisionWorld, MatrixError};
+use crate::graph::Graph;
 use crate::mission::{Mission, TargetTask};
 use crate::observe::Target;
-use crate::refine::{RefineSettings, Refined, Refinement, refine_all};
+use crate::refine::{Refined, Refinement, refine_all};
+use crate::report::CandidateReport;
+use super::world::{mission_scene, mission_world};
 use crate::search::{Candidate, SearchOutcome, SearchSettings, SearchStats, search};
 
 /// What the viewpoint stage produced for one target.
 #[derive(Clone)]
 pub struct Solution {
+    /// The target's id.
+    pub target_id: String,
     /// The compiled graph (target after the camera-side check).
     pub graph: Graph,
     /// Search counters.
@@ -41,6 +43,39 @@ pub enum Solved {
     },
 }
 
+/// The viewpoint stage for every target whose pose is known without perception, each from the
+/// previous target's best candidate (as the mission would go if every inspection reached it),
+/// the first from the survey posture (or the start state).
+///
+/// # Errors
+/// [`MatrixError`] when the scene-clearance term needs the collision world and the robot's
+/// self-collision matrix cannot be read. An infeasible target is a [`Solved::NoFeasibleView`].
+pub fn solve_mission(mission: &Mission) -> Result<Vec<Solution>, MatrixError> {
+    let world = if mission.needs_scene_clearance() {
+        Some(Arc::new(mission_world(mission, &mission_scene(mission))?))
+    } else {
+        None
+    };
+    let mut current = mission
+        .survey
+        .clone()
+        .unwrap_or_else(|| mission.start.clone());
+    let mut solutions = Vec::new();
+    for task in &mission.targets {
+        let Some(target) = task.known_target() else {
+            continue;
+        };
+        let solution = solve_target(mission, task, target, &current, world.clone());
+        if let Solved::Candidates(list) = &solution.outcome
+            && let Some(first) = list.first()
+        {
+            current = first.candidate.q.clone();
+        }
+        solutions.push(solution);
+    }
+    Ok(solutions)
+}
+
 /// Solves one target from the current state `q_current`.
 pub fn solve_target(
     mission: &Mission,
@@ -54,15 +89,15 @@ pub fn solve_target(
     let started = Instant::now();
     let mut centers = vec![q_current.to_vec()];
     centers.extend(mission.seed_around.iter().cloned());
-    let settings = SearchSettings::from(&mission.solver);
-    let mut result = search(&graph, chain, &centers, &settings);
-    let escalation = mission.solver.escalation_seeds as usize;
+    let settings = &mission.search;
+    let mut result = search(&graph, chain, &centers, settings);
+    let escalation = settings.escalation_seeds;
     if escalation > 0 && matches!(result.outcome, SearchOutcome::NoFeasibleView { .. }) {
         // The wider search's seeds start with the first one's (one RNG stream, drawn in
         // order), so its best is never worse.
         let wider = SearchSettings {
             global_seeds: settings.global_seeds + escalation,
-            ..settings
+            ..settings.clone()
         };
         let first = result.stats;
         result = search(&graph, chain, &centers, &wider);
@@ -78,74 +113,20 @@ pub fn solve_target(
             &graph,
             chain,
             &candidates,
-            &RefineSettings::from(&mission.solver.refine),
-            mission.solver.distinct_min,
+            &mission.refine,
+            settings.distinct_min,
         )),
         SearchOutcome::NoFeasibleView { best, violated } => {
             Solved::NoFeasibleView { best, violated }
         }
     };
     Solution {
+        target_id: task.id.clone(),
         graph,
         stats: result.stats,
         outcome,
         search_s,
         refine_s: started.elapsed().as_secs_f64(),
-    }
-}
-
-/// A candidate as reported: rank, joints, costs, terms, refinement.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-pub struct CandidateReport {
-    /// 1-based rank after refinement.
-    pub rank: usize,
-    /// Joint values, rad.
-    pub joints_rad: Vec<f64>,
-    /// J_hard.
-    pub hard_cost: f64,
-    /// J_quality.
-    pub quality_cost: f64,
-    /// Smallest normalized observation slack (1 at the centre of C_obs, 0 on its boundary).
-    pub min_slack: f64,
-    /// Every term with its bounds and margin.
-    pub terms: Vec<TermValue>,
-    /// The seed the candidate came from.
-    pub seed: usize,
-    /// Refinement record (absent when not refined).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub refinement: Option<RefinementReport>,
-}
-
-/// What refinement did to a candidate.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-pub struct RefinementReport {
-    /// Costs before.
-    pub before: Cost,
-    /// Costs after.
-    pub after: Cost,
-    /// Smallest slack before.
-    pub min_slack_before: f64,
-    /// Smallest slack after.
-    pub min_slack_after: f64,
-    /// SOCP solves.
-    pub solves: u32,
-    /// Steps accepted.
-    pub accepted: u32,
-    /// Status of the last solve.
-    pub last_status: crate::refine::StepStatus,
-}
-
-impl From<&Refinement> for RefinementReport {
-    fn from(r: &Refinement) -> Self {
-        Self {
-            before: r.before,
-            after: r.after,
-            min_slack_before: r.min_slack_before,
-            min_slack_after: r.min_slack_after,
-            solves: r.solves,
-            accepted: r.accepted,
-            last_status: r.last_status,
-        }
     }
 }
 
@@ -177,7 +158,7 @@ impl Solution {
             min_slack: self.graph.min_slack(&c.terms),
             terms: self.graph.table(&c.terms),
             seed: c.seed,
-            refinement: refinement.map(RefinementReport::from),
+            refinement: refinement.cloned(),
         }
     }
 }

@@ -4,92 +4,45 @@
 
 use std::path::Path;
 
+use image::{GrayImage, RgbImage};
 use nalgebra::{Unit, Vector3};
-use serde::{Deserialize, Serialize};
 
-use crate::dispatch::CaptureResult;
+use crate::dispatch::{CaptureResult, DispatchFailure};
 use crate::mission::{Mission, TargetTask};
 use crate::observe::{Target, camera_fk, target_transform};
-use crate::perceive::{BottomFit, Estimate, Failure, Inputs, axis_from_bottom, perceive};
-use crate::report::PoseReport;
+use crate::perceive::{BottomPrior, Failure, Inputs, axis_from_bottom, perceive};
+use crate::report::PerceptionRecord;
 
-/// What perception made of one target: evidence for the report.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-pub struct PerceptionRecord {
-    /// `files` or `capture`.
-    pub source: String,
-    /// The posture the image was taken at.
-    pub posture: String,
-    /// The joint state of the camera pose, rad (measured for a capture).
-    pub joints_rad: Vec<f64>,
-    /// The camera pose in the base frame.
-    pub base_from_camera: PoseReport,
-    /// The image and masks (paths; a capture's are written next to the report).
-    pub images: [String; 3],
-    /// The estimate, when perception succeeded.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub estimate: Option<Estimate>,
-    /// Why perception failed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub failure: Option<Failure>,
-    /// The perceived opening in the base frame, m.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub opening_base_m: Option<[f64; 3]>,
-    /// The perceived axis in the base frame.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub axis_base: Option<[f64; 3]>,
-    /// Against the simulation's truth: distance of the opening centres, m.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub centre_error_m: Option<f64>,
-    /// Against the truth: angle between the axes, rad.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub axis_error_rad: Option<f64>,
-    /// At a second look: the bottom circle the axis was fitted from.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bottom: Option<BottomFit>,
-}
-
-impl PerceptionRecord {
-    /// A record of an image taken at joint values `joints` with camera pose `camera`, before
-    /// perception.
-    pub fn new(
-        source: &str,
-        posture: &str,
-        joints: &[f64],
-        camera: &crate::robot::Iso,
-        images: [String; 3],
-    ) -> Self {
-        Self {
-            source: source.to_owned(),
-            posture: posture.to_owned(),
-            joints_rad: joints.to_vec(),
-            base_from_camera: PoseReport::from(camera),
-            images,
-            estimate: None,
-            failure: None,
-            opening_base_m: None,
-            axis_base: None,
-            centre_error_m: None,
-            axis_error_rad: None,
-            bottom: None,
-        }
-    }
-}
-
-impl PerceptionRecord {
-    /// The angle between the perceived axis and the viewing ray to the opening, rad: how
-    /// oblique the view was (the tilt is well conditioned only away from 0).
-    pub fn obliquity_rad(&self) -> Option<f64> {
-        let e = self.estimate.as_ref()?;
-        let ray = Vector3::from(e.opening_camera_m).normalize();
-        Some(Vector3::from(e.axis_camera).angle(&ray))
-    }
+/// Why a task has no target to visit.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SourceFailure {
+    /// Perception found no opening in the image.
+    #[error("perception failed: {0}")]
+    Perception(Failure),
+    /// The arm could not be moved to where the image is taken.
+    #[error("the capture posture `{posture}` could not be reached")]
+    PostureUnreachable {
+        /// The posture.
+        posture: String,
+    },
+    /// The platform answered without an image.
+    #[error("the platform did not capture: {message}")]
+    NotCaptured {
+        /// The platform's message.
+        message: String,
+    },
+    /// No capture was made for the target's posture.
+    #[error("no capture")]
+    NoCapture,
+    /// The capture request did not reach the platform, or no answer came back.
+    #[error("{0}")]
+    Dispatch(#[from] DispatchFailure),
 }
 
 /// The target of a task, or why there is none.
 pub struct Resolved {
     /// The target, or why there is none.
-    pub target: Result<Target, String>,
+    pub target: Result<Target, SourceFailure>,
     /// What perception made of it, when it was perceived.
     pub record: Option<PerceptionRecord>,
 }
@@ -104,7 +57,7 @@ impl Resolved {
     }
 
     /// No target, for a reason other than perception.
-    pub fn failed(why: String) -> Self {
+    pub fn failed(why: SourceFailure) -> Self {
         Self {
             target: Err(why),
             record: None,
@@ -114,19 +67,37 @@ impl Resolved {
 
 /// Perceives `task`'s opening; with a `prior` (a second look) the axis comes from the bottom
 /// circle when it can be fitted.
-#[allow(clippy::too_many_arguments)]
+/// Where and how an image was taken.
+struct Shot<'a> {
+    /// The joint state the image was taken at (measured for a capture).
+    joints: &'a [f64],
+    /// `files` or `capture`.
+    source: &'a str,
+    /// The posture's name.
+    posture: &'a str,
+    /// The image and the masks (paths).
+    images: [String; 3],
+}
+
 fn perceive_at(
     mission: &Mission,
     task: &TargetTask,
     inputs: Result<Inputs, Failure>,
     prior: Option<&Target>,
-    joints: &[f64],
-    source: &str,
-    posture: &str,
-    images: [String; 3],
+    shot: Shot<'_>,
 ) -> Resolved {
-    let camera = camera_fk(&mission.robot.chain, joints, &mission.robot.tip_from_camera);
-    let mut record = PerceptionRecord::new(source, posture, joints, &camera, images);
+    let camera = camera_fk(
+        &mission.robot.chain,
+        shot.joints,
+        &mission.robot.tip_from_camera,
+    );
+    let mut record = PerceptionRecord::new(
+        shot.source,
+        shot.posture,
+        shot.joints,
+        &camera,
+        shot.images,
+    );
     let d = 2.0 * task.cavity.inner_radius;
     let ratio = task.cavity.outer_radius / task.cavity.inner_radius;
     let s = &mission.perception;
@@ -137,17 +108,14 @@ fn perceive_at(
             let axis = camera.rotation.inverse() * prior.axis.into_inner();
             let c = Vector3::from(e.opening_camera_m);
             let r = task.cavity.inner_radius;
-            match axis_from_bottom(
-                &i.gray(),
-                &i.opening,
-                &e.ellipse,
-                &c,
-                &axis,
-                k,
-                r,
-                task.cavity.length,
-                s,
-            ) {
+            let bottom = BottomPrior {
+                rim: e.ellipse,
+                centre: c,
+                axis,
+                radius: r,
+                length: task.cavity.length,
+            };
+            match axis_from_bottom(&i.gray(), &i.opening, &bottom, k, s) {
                 Some(fit) => {
                     e.axis_camera = fit.axis_camera;
                     record.bottom = Some(fit);
@@ -161,10 +129,9 @@ fn perceive_at(
     });
     match estimate {
         Err(failure) => {
-            let reason = format!("perception failed: {failure}");
-            record.failure = Some(failure);
+            record.failure = Some(failure.clone());
             Resolved {
-                target: Err(reason),
+                target: Err(SourceFailure::Perception(failure)),
                 record: Some(record),
             }
         }
@@ -198,19 +165,35 @@ pub fn from_files(
 ) -> Resolved {
     let inputs = Inputs::read(files[0], files[1], files[2]);
     let names = files.map(|p| p.display().to_string());
-    perceive_at(mission, task, inputs, None, q, "files", posture, names)
+    let shot = Shot {
+        joints: q,
+        source: "files",
+        posture,
+        images: names,
+    };
+    perceive_at(mission, task, inputs, None, shot)
 }
 
-/// A target perceived from a capture; its images are written to `dir`. A `prior` estimate
-/// (a second look) lets the axis come from the bottom circle.
+/// Where a capture's images are recorded, and whether they are written there.
+#[derive(Clone, Copy, Debug)]
+pub struct ImageFolder<'a> {
+    /// The folder the report names.
+    pub dir: &'a Path,
+    /// Write the images (false when the run writes no report).
+    pub write: bool,
+}
+
+/// A target perceived from a capture; its images go to `folder`. A `prior` estimate (a second
+/// look) lets the axis come from the bottom circle.
 pub fn from_capture(
     mission: &Mission,
     task: &TargetTask,
     capture: &CaptureResult,
     posture: &str,
-    dir: &Path,
+    folder: ImageFolder<'_>,
     prior: Option<&Target>,
 ) -> Resolved {
+    let dir = folder.dir;
     let decoded = capture.decode(&task.id);
     let names = [
         "image.png".to_owned(),
@@ -219,30 +202,33 @@ pub fn from_capture(
     ];
     let paths = names.clone().map(|n| dir.join(n).display().to_string());
     let inputs = decoded
-        .map_err(Failure::Input)
+        .map_err(|e| Failure::Input(e.to_string()))
         .and_then(|(rgb, body, opening)| {
-            let _ = std::fs::create_dir_all(dir);
-            for (image, name) in [
-                (image::DynamicImage::ImageRgb8(rgb.clone()), &names[0]),
-                (image::DynamicImage::ImageLuma8(body.clone()), &names[1]),
-                (image::DynamicImage::ImageLuma8(opening.clone()), &names[2]),
-            ] {
-                if let Err(e) = image.save(dir.join(name)) {
-                    tracing::warn!("cannot save {name}: {e}");
-                }
+            if folder.write {
+                save_images(dir, &names, &rgb, &body, &opening);
             }
             let inputs = Inputs { rgb, body, opening };
             inputs.check()?;
             Ok(inputs)
         });
-    perceive_at(
-        mission,
-        task,
-        inputs,
-        prior,
-        &capture.joints_rad,
-        "capture",
+    let shot = Shot {
+        joints: &capture.joints_rad,
+        source: "capture",
         posture,
-        paths,
-    )
+        images: paths,
+    };
+    perceive_at(mission, task, inputs, prior, shot)
+}
+
+fn save_images(dir: &Path, names: &[String; 3], rgb: &RgbImage, body: &GrayImage, opening: &GrayImage) {
+    let _ = std::fs::create_dir_all(dir);
+    for (image, name) in [
+        (image::DynamicImage::ImageRgb8(rgb.clone()), &names[0]),
+        (image::DynamicImage::ImageLuma8(body.clone()), &names[1]),
+        (image::DynamicImage::ImageLuma8(opening.clone()), &names[2]),
+    ] {
+        if let Err(e) = image.save(dir.join(name)) {
+            tracing::warn!("cannot save {name}: {e}");
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! The collision world of a mission: robot, self-collision matrix, platform scene, fixture and
 //! every target's tube known so far.
 
-use crate::collision::{CollisionWorld, SelfCollisionMatrix};
+use crate::collision::{CollisionWorld, MatrixError, SelfCollisionMatrix};
 use crate::mission::Mission;
 use crate::observe::Target;
 use crate::platform::{Geometry, Obstacle};
@@ -34,8 +34,11 @@ pub fn mission_scene(mission: &Mission) -> Vec<Obstacle> {
 /// The collision world of a mission.
 ///
 /// # Errors
-/// A message when the robot's self-collision matrix cannot be read.
-pub fn mission_world(mission: &Mission, scene: &[Obstacle]) -> Result<CollisionWorld, String> {
+/// [`MatrixError`] when the robot's self-collision matrix cannot be read.
+pub fn mission_world(
+    mission: &Mission,
+    scene: &[Obstacle],
+) -> Result<CollisionWorld, MatrixError> {
     let matrix = match &mission.robot.self_collision {
         Some(path) => SelfCollisionMatrix::load(path)?,
         None => SelfCollisionMatrix::default(),
@@ -44,6 +47,6 @@ pub fn mission_world(mission: &Mission, scene: &[Obstacle]) -> Result<CollisionW
         &mission.robot.chain,
         &matrix,
         scene,
-        mission.planner.padding.si(),
+        mission.planner.padding,
     ))
 }

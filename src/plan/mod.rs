@@ -23,40 +23,9 @@ pub use timing::{TimedWaypoint, time_path};
 use crate::collision::{CollisionWorld, Contact};
 use crate::platform::MotionLimits;
 use crate::robot::Chain;
-use crate::spec::PlannerSpec;
+pub use crate::settings::PlannerSettings;
 
-/// Planner settings in SI units.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlannerSettings {
-    /// Edge-check resolution, m.
-    pub resolution: f64,
-    /// RRT step, rad.
-    pub step: f64,
-    /// RRT iterations at most.
-    pub max_iterations: u32,
-    /// Wall-clock budget per plan, s.
-    pub time_budget_s: f64,
-    /// Shortcut attempts.
-    pub shortcut_attempts: u32,
-    /// Seed.
-    pub rng_seed: u64,
-    /// Trajectory sample period, s.
-    pub sample_period_s: f64,
-}
 
-impl From<&PlannerSpec> for PlannerSettings {
-    fn from(p: &PlannerSpec) -> Self {
-        Self {
-            resolution: p.resolution.si(),
-            step: p.step.si(),
-            max_iterations: p.max_iterations,
-            time_budget_s: p.time_budget_s,
-            shortcut_attempts: p.shortcut_attempts,
-            rng_seed: p.rng_seed,
-            sample_period_s: p.sample_period_s,
-        }
-    }
-}
 
 /// Why a goal could not be planned to.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, serde::Deserialize, schemars::JsonSchema)]

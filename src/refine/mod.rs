@@ -14,50 +14,20 @@ mod socp;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 pub use socp::{StepStatus, step};
 
 use crate::graph::{Cost, Graph, Objective, Terms};
 use crate::robot::Chain;
 use crate::search::{Candidate, normalized_distance};
-use crate::spec::{RefineMode, RefineSpec};
+pub use crate::settings::{RefineMode, RefineSettings};
 
-/// Refinement settings in SI units.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RefineSettings {
-    /// Refine at all.
-    pub enabled: bool,
-    /// Objective.
-    pub mode: RefineMode,
-    /// SOCP solves per candidate at most.
-    pub max_iterations: u32,
-    /// Initial trust region, rad per joint.
-    pub trust_region: f64,
-    /// How many of the best candidates are refined.
-    pub candidates: usize,
-}
 
-impl From<&RefineSpec> for RefineSettings {
-    fn from(s: &RefineSpec) -> Self {
-        Self {
-            enabled: s.enabled,
-            mode: s.mode,
-            max_iterations: s.max_iterations,
-            trust_region: s.trust_region.si(),
-            candidates: s.candidates as usize,
-        }
-    }
-}
 
-impl Default for RefineSettings {
-    fn default() -> Self {
-        Self::from(&RefineSpec::default())
-    }
-}
 
-/// How a candidate's refinement went.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// How a candidate's refinement went (recorded as it is in the report's candidates).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Refinement {
     /// Cost before.
     pub before: Cost,
@@ -74,6 +44,7 @@ pub struct Refinement {
     /// Status of the last solve.
     pub last_status: StepStatus,
     /// Wall time, seconds.
+    #[serde(default)]
     pub elapsed_s: f64,
 }
 

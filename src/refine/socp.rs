@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 use crate::graph::Graph;
 use crate::observe::orthonormal_pair;
 use crate::robot::{Chain, Iso, fk_frames, jacobian};
-use crate::spec::RefineMode;
+use crate::settings::RefineMode;
 
 /// What one SOCP solve ended with (every Clarabel status mapped).
 #[derive(

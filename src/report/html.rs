@@ -218,7 +218,7 @@ fn target_section(page: &mut String, report: &Report, t: &TargetReport, chain: O
                 .map_or("–".to_owned(), |r| format!("{:.4}", r.before.quality));
             let planning = match &c.planning.reason {
                 Some(reason) => format!("{}: {}", c.planning.status, escape(reason)),
-                None => c.planning.status.clone(),
+                None => c.planning.status.to_string(),
             };
             let _ = write!(
                 page,

@@ -1,18 +1,28 @@
-//! The report: `report.json` (the evidence, per DESIGN.md's contract), `report.html` (one
+//! The report: `report.json` (the evidence, per the README's report contract), `report.html` (one
 //! self-contained page with pictures) and the summary table on stdout. Reports are written
 //! atomically and rewritten after every target, so a failure never loses finished targets.
 
+mod build;
+mod candidate;
+mod evidence;
 mod html;
+mod perception;
+mod planning;
 mod summary;
 mod svg;
 mod types;
 mod write;
 
+pub use build::{summarize, target_report};
+pub use candidate::CandidateReport;
+pub use evidence::{TargetEvidence, Verified, Visit, VisitEnd};
 pub use html::render_html;
+pub use perception::PerceptionRecord;
+pub use planning::{PlanStatus, PlanningRecord};
 pub use summary::summary_table;
 pub use types::{
-    CandidateEntry, CavityReport, LookDecision, MotionReport, Outcome, PlanningRecord, PoseReport,
+    CandidateEntry, CavityReport, LookDecision, MotionReport, Outcome, PoseReport,
     REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SecondLook, SpecRef, StageTimings,
     Summary, TargetBase, TargetReport,
 };
-pub use write::{write_atomic, write_report};
+pub use write::{WriteError, write_atomic, write_report};

@@ -3,7 +3,7 @@
 use std::fmt::Write;
 
 use super::types::{LookDecision, Report};
-use crate::pipeline::PerceptionRecord;
+use super::perception::PerceptionRecord;
 
 /// The table: one line per target, then the totals.
 pub fn summary_table(report: &Report) -> String {

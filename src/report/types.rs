@@ -1,4 +1,4 @@
-//! `report.json`: the evidence of a mission (DESIGN.md's report contract, and more). Everything
+//! `report.json`: the evidence of a mission (the README's report contract, and more). Everything
 //! needed to recompute the verification is here: the URDF path, `tip_from_camera`, the target
 //! in the base frame, the thresholds, the measured joints.
 
@@ -6,8 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::dispatch::{ExecutionStatus, TrackingStats};
 use crate::observe::Constraints;
-use crate::pipeline::CandidateReport;
-use crate::plan::{PlanFailure, TimedWaypoint};
+use super::candidate::CandidateReport;
+use super::perception::PerceptionRecord;
+use super::planning::PlanningRecord;
+use crate::plan::TimedWaypoint;
 use crate::platform::Geometry;
 use crate::robot::{Intrinsics, Iso};
 use crate::search::SearchStats;
@@ -129,8 +131,8 @@ pub struct SceneObject {
     pub base_from_shape: PoseReport,
 }
 
-/// How a target ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+/// How a target ended. Ordered by name, as the report's `summary.outcomes` lists them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// Verified: the measured state is in C_obs and V ≥ V_min.
@@ -164,6 +166,18 @@ impl Outcome {
     }
 }
 
+impl Ord for Outcome {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.name().cmp(other.name())
+    }
+}
+
+impl PartialOrd for Outcome {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
 /// A cavity's dimensions.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CavityReport {
@@ -182,37 +196,6 @@ pub struct TargetBase {
     pub opening_m: [f64; 3],
     /// a: unit axis from the opening into the cavity.
     pub axis: [f64; 3],
-}
-
-/// What happened when a candidate was planned to.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-pub struct PlanningRecord {
-    /// `planned`, `not_tried`, or the failure.
-    pub status: String,
-    /// The failure, when planning failed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub failure: Option<PlanFailure>,
-    /// Human-readable reason.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reason: Option<String>,
-    /// Whether a straight joint-space segment sufficed.
-    #[serde(default)]
-    pub straight: bool,
-    /// RRT-Connect iterations.
-    #[serde(default)]
-    pub iterations: u32,
-    /// RRT-Connect tree nodes.
-    #[serde(default)]
-    pub nodes: usize,
-    /// Collision checks.
-    #[serde(default)]
-    pub checks: u64,
-    /// Waypoints after smoothing.
-    #[serde(default)]
-    pub waypoints: usize,
-    /// Planning time, s.
-    #[serde(default)]
-    pub planning_s: f64,
 }
 
 /// A candidate with its planning record.
@@ -294,7 +277,7 @@ pub struct SecondLook {
     /// The motion to the first view, planned against the first estimate.
     pub approach: MotionReport,
     /// What perception made of the capture at the first view.
-    pub perception: crate::pipeline::PerceptionRecord,
+    pub perception: PerceptionRecord,
     /// How far the opening estimate moved, m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub opening_shift_m: Option<f64>,
@@ -330,7 +313,7 @@ pub struct TargetReport {
     pub truth_base: Option<TargetBase>,
     /// How the target was perceived, when it was.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub perception: Option<crate::pipeline::PerceptionRecord>,
+    pub perception: Option<PerceptionRecord>,
     /// Coarse to fine: the capture at the first view and what followed. The search,
     /// candidates and motion fields then hold the final visit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -372,8 +355,9 @@ pub struct Summary {
     pub finished: usize,
     /// Verified successes.
     pub succeeded: usize,
-    /// Outcome name → count.
-    pub outcomes: std::collections::BTreeMap<String, usize>,
+    /// Outcome → count, by outcome name.
+    #[schemars(with = "std::collections::BTreeMap<String, usize>")]
+    pub outcomes: std::collections::BTreeMap<Outcome, usize>,
     /// Wall time of the run so far, s.
     pub wall_s: f64,
 }

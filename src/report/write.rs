@@ -2,7 +2,7 @@
 //! renamed over the old one, so a reader never sees half a report.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::html::render_html;
 use super::types::Report;
@@ -27,13 +27,33 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::rename(&temporary, path)
 }
 
+/// A report file that could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("`{}`: {source}", path.display())]
+pub struct WriteError {
+    /// The file.
+    pub path: PathBuf,
+    /// What the OS said.
+    pub source: std::io::Error,
+}
+
 /// Writes `report.json` and `report.html` into `dir`.
 ///
 /// # Errors
-/// The first I/O error.
-pub fn write_report(dir: &Path, report: &Report) -> std::io::Result<()> {
-    let mut json = serde_json::to_vec_pretty(report).map_err(std::io::Error::other)?;
+/// The first file that could not be written.
+pub fn write_report(dir: &Path, report: &Report) -> Result<(), WriteError> {
+    let json_path = dir.join("report.json");
+    let mut json = serde_json::to_vec_pretty(report).map_err(|e| WriteError {
+        path: json_path.clone(),
+        source: std::io::Error::other(e),
+    })?;
     json.push(b'\n');
-    write_atomic(&dir.join("report.json"), &json)?;
-    write_atomic(&dir.join("report.html"), render_html(report).as_bytes())
+    let html_path = dir.join("report.html");
+    for (path, bytes) in [
+        (json_path, json),
+        (html_path, render_html(report).into_bytes()),
+    ] {
+        write_atomic(&path, &bytes).map_err(|source| WriteError { path, source })?;
+    }
+    Ok(())
 }

@@ -24,52 +24,10 @@ pub use select::{distinct, normalized_distance};
 use crate::graph::{Cost, Objective, Terms};
 
 use crate::robot::Chain;
-use crate::spec::SolverSpec;
+pub use crate::settings::SearchSettings;
 
-/// Search settings in SI units; defaults are the paper's experiment settings (§IV-A).
-#[derive(Clone, Debug, PartialEq)]
-pub struct SearchSettings {
-    /// Number of seeds (the first is the centre itself).
-    pub seeds: usize,
-    /// Seeds are uniform within this many radians of the centre, per joint.
-    pub seed_radius: f64,
-    /// Coordinate updates per seed at most.
-    pub max_updates: u32,
-    /// Initial step, rad.
-    pub step_initial: f64,
-    /// A seed stops once its step falls below this, rad.
-    pub step_min: f64,
-    /// Candidates kept, N.
-    pub candidates: usize,
-    /// Minimum range-normalized joint distance between kept candidates.
-    pub distinct_min: f64,
-    /// RNG seed.
-    pub rng_seed: u64,
-    /// Extra seeds drawn uniformly over the whole joint range, after the local ones.
-    pub global_seeds: usize,
-}
 
-impl Default for SearchSettings {
-    fn default() -> Self {
-        Self::from(&SolverSpec::default())
-    }
-}
 
-impl From<&SolverSpec> for SearchSettings {
-    fn from(s: &SolverSpec) -> Self {
-        Self {
-            seeds: s.seeds as usize,
-            seed_radius: s.seed_radius.si(),
-            max_updates: s.max_updates,
-            step_initial: s.step_initial.si(),
-            step_min: s.step_min.si(),
-            candidates: s.candidates as usize,
-            distinct_min: s.distinct_min,
-            rng_seed: s.rng_seed,
-            global_seeds: s.global_seeds as usize,
-        }
-    }
-}
 
 /// A ranked configuration.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -8,34 +8,11 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::render::RenderScene;
 use crate::dispatch::{
-    Capture, ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlatformInfo,
+    Capture, CaptureError, Driver, ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlatformInfo,
     TrackingStats, now_unix_s,
 };
 use crate::robot::{Chain, Intrinsics, Iso};
-
-/// What executes a checked plan: the simulated arm here; a real driver plugs in the same way.
-pub trait Driver: Send {
-    /// The platform served.
-    fn info(&self) -> &PlatformInfo;
-    /// The measured joint state now.
-    fn state(&self) -> Vec<f64>;
-    /// Executes a plan that passed [`crate::dispatch::check_plan`], publishing states as it
-    /// moves; stops at the next waypoint when `cancelled()` turns true.
-    fn execute(
-        &mut self,
-        plan: &Plan,
-        publish: &mut dyn FnMut(JointState),
-        cancelled: &dyn Fn() -> bool,
-    ) -> ExecutionResult;
-
-    /// An eye-in-hand image at the current state with each target's masks.
-    ///
-    /// # Errors
-    /// Why there is no image (by default: no camera).
-    fn capture(&mut self) -> Result<Capture, String> {
-        Err("this platform has no camera".to_owned())
-    }
-}
+use crate::settings::ExecutionSettings;
 
 /// The simulated eye-in-hand camera: renders the true scene from the arm's measured state.
 pub struct SimCamera {
@@ -49,42 +26,13 @@ pub struct SimCamera {
     pub intrinsics: Intrinsics,
 }
 
-/// Tracking error model: measured = commanded + bias + N(0, σ²), per joint.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrackingModel {
-    /// σ per joint, rad.
-    pub noise_std: Vec<f64>,
-    /// Bias per joint, rad.
-    pub bias: Vec<f64>,
-    /// Seed of the noise.
-    pub rng_seed: u64,
-    /// Playback speed: 1 real time, 0 instant.
-    pub realtime_factor: f64,
-}
 
-impl TrackingModel {
-    /// From the spec's execution section (one value broadcasts to every joint).
-    pub fn from_spec(spec: &crate::spec::ExecutionSpec, joints: usize) -> Self {
-        let per_joint = |v: &[crate::spec::Angle]| -> Vec<f64> {
-            match v {
-                [one] => vec![one.si(); joints],
-                many => many.iter().map(|a| a.si()).collect(),
-            }
-        };
-        Self {
-            noise_std: per_joint(&spec.noise_std),
-            bias: per_joint(&spec.bias),
-            rng_seed: spec.rng_seed,
-            realtime_factor: spec.realtime_factor,
-        }
-    }
-}
 
 /// A simulated arm.
 pub struct SimulatedArm {
     info: PlatformInfo,
     state: Vec<f64>,
-    model: TrackingModel,
+    model: ExecutionSettings,
     rng: Xoshiro256PlusPlus,
     camera: Option<SimCamera>,
     captures: u64,
@@ -92,7 +40,7 @@ pub struct SimulatedArm {
 
 impl SimulatedArm {
     /// An arm at `start`.
-    pub fn new(info: PlatformInfo, start: Vec<f64>, model: TrackingModel) -> Self {
+    pub fn new(info: PlatformInfo, start: Vec<f64>, model: ExecutionSettings) -> Self {
         Self {
             info,
             state: start,
@@ -195,17 +143,17 @@ impl Driver for SimulatedArm {
         }
     }
 
-    fn capture(&mut self) -> Result<Capture, String> {
+    fn capture(&mut self) -> Result<Capture, CaptureError> {
         self.render()
     }
 }
 
 impl SimulatedArm {
-    fn render(&mut self) -> Result<Capture, String> {
+    fn render(&mut self) -> Result<Capture, CaptureError> {
         let camera = self
             .camera
             .as_ref()
-            .ok_or("this simulated platform has no camera scene")?;
+            .ok_or(CaptureError::NoScene)?;
         let pose = crate::observe::camera_fk(&camera.chain, &self.state, &camera.tip_from_camera);
         let mut scene = camera.scene.clone();
         scene.seed = scene.seed.wrapping_add(self.captures);

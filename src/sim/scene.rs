@@ -3,7 +3,8 @@
 
 use nalgebra::Vector3;
 
-use super::SimCamera;
+use super::{SimCamera, SimulatedArm};
+use crate::dispatch::PlatformInfo;
 use super::render::{RenderBox, RenderScene, RenderTube};
 use crate::mission::Mission;
 use crate::platform::Geometry;
@@ -53,6 +54,19 @@ pub fn scene_from_mission(mission: &Mission, seed: u64) -> RenderScene {
         noise: 2.0,
         blur: 0.0,
         seed,
+    }
+}
+
+impl SimulatedArm {
+    /// The simulated arm of a mission's platform, at the mission's start state, with its
+    /// tracking error model and a camera that renders the mission's true scene.
+    pub fn for_mission(mission: &Mission) -> Self {
+        Self::new(
+            PlatformInfo::of(&mission.platform, &mission.robot.chain),
+            mission.start.clone(),
+            mission.execution.clone(),
+        )
+        .with_camera(SimCamera::for_mission(mission))
     }
 }
 

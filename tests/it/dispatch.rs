@@ -16,7 +16,8 @@ use cylrun::mission::{Mission, load_mission};
 use cylrun::pipeline::platform_info;
 use cylrun::plan::TimedWaypoint;
 use cylrun::report::{Outcome, Report};
-use cylrun::sim::{SimulatedArm, TrackingModel};
+use cylrun::settings::ExecutionSettings;
+use cylrun::sim::SimulatedArm;
 
 use super::common::{assert_exit, at, root, stderr, stdout};
 
@@ -126,9 +127,9 @@ fn runner_for(m: &Mission, endpoint: &str) -> ZenohExecutor {
 
 /// An agent served in this process on a free loopback port, and a runner connected to it.
 fn in_process(m: &Mission, realtime: f64) -> (AgentServer, ZenohExecutor, String) {
-    let model = TrackingModel {
+    let model = ExecutionSettings {
         realtime_factor: realtime,
-        ..TrackingModel::from_spec(&m.execution, 6)
+        ..m.execution.clone()
     };
     let core = Arc::new(AgentCore::new(Box::new(SimulatedArm::new(
         platform_info(m),

@@ -10,13 +10,13 @@ use cylrun::dispatch::{
 use cylrun::mission::{Mission, load_mission};
 use cylrun::observe::{Target, camera_fk, observation_geometry, visibility_sampled};
 use cylrun::pipeline::{
-    RunOptions, Solved, mission_scene, mission_world, platform_info, run_mission, solve_target,
+    RunOptions, Solved, mission_scene, mission_world, run_mission, solve_target,
 };
 use cylrun::plan::{Checker, PlannerSettings, plan_motion};
 use cylrun::platform::{Geometry, Obstacle};
-use cylrun::report::{Outcome, Report};
+use cylrun::report::{Outcome, PlanStatus, Report};
 use cylrun::robot::{Iso, load_chain};
-use cylrun::sim::{SimCamera, SimulatedArm, TrackingModel};
+use cylrun::sim::SimulatedArm;
 use nalgebra::{Point3, Unit, Vector3};
 
 use super::common::{at, cylrun, read_report, run_spec, stdout};
@@ -32,23 +32,18 @@ fn mission(spec: &str) -> Mission {
 }
 
 fn agent(m: &Mission) -> AgentCore {
-    let arm = SimulatedArm::new(
-        platform_info(m),
-        m.start.clone(),
-        TrackingModel::from_spec(&m.execution, m.robot.chain.dof()),
-    )
-    .with_camera(SimCamera::for_mission(m));
-    AgentCore::new(Box::new(arm))
+    AgentCore::new(Box::new(SimulatedArm::for_mission(m)))
 }
 
 fn run_in_process(m: &Mission, executor: &mut dyn Executor, dir: &Path) -> Report {
     let mut progress = |_| {};
     let options = RunOptions {
-        out_dir: dir,
+        out: Some(dir.to_owned()),
+        executor,
         progress: &mut progress,
         run_id: "test".to_owned(),
     };
-    run_mission(m, executor, options).expect("run")
+    run_mission(m, options).expect("run")
 }
 
 #[test]
@@ -221,7 +216,7 @@ fn a_target_behind_a_wall_is_a_planning_failure_and_the_other_is_still_reported(
         walled
             .candidates
             .iter()
-            .all(|c| c.planning.status == "sight_blocked")
+            .all(|c| c.planning.status == PlanStatus::SightBlocked)
     );
 }
 
@@ -250,7 +245,7 @@ fn a_best_candidate_in_collision_falls_through_to_the_next() {
     let mut executor = agent(&m);
     let report = run_in_process(&m, &mut executor, &dir);
     let t = &report.targets[0];
-    assert_eq!(t.candidates[0].planning.status, "goal_in_collision");
+    assert_eq!(t.candidates[0].planning.status, PlanStatus::GoalInCollision);
     assert!(
         t.candidates[0]
             .planning
@@ -265,7 +260,7 @@ fn a_best_candidate_in_collision_falls_through_to_the_next() {
 
 /// Re-checks a trajectory with a world at a tenth of the planner's resolution.
 fn recheck(m: &Mission, world: &CollisionWorld, waypoints: &[Vec<f64>]) {
-    let fine = PlannerSettings::from(&m.planner).resolution / 10.0;
+    let fine = m.planner.clone().resolution / 10.0;
     let mut checker = Checker::new(&m.robot.chain, world, fine);
     for w in waypoints {
         assert!(checker.free(w), "waypoint in collision");
@@ -287,7 +282,7 @@ fn planned_paths_are_collision_free_at_ten_times_finer_resolution() {
     // wall-clock safety net.
     let settings = PlannerSettings {
         time_budget_s: 120.0,
-        ..PlannerSettings::from(&m.planner)
+        ..m.planner.clone()
     };
     // From the rest posture to a view of pipe 4, with a pillar on the straight joint-space path.
     let task = &m.targets[3];

@@ -9,7 +9,7 @@ use cylrun::bench::perception::{
 use cylrun::perceive::{Inputs, perceive};
 use cylrun::report::Outcome;
 use cylrun::robot::Intrinsics;
-use cylrun::spec::PerceptionSpec;
+use cylrun::settings::PerceptionSettings;
 use image::{GrayImage, Luma, Rgb, RgbImage};
 
 use super::common::{at, cylrun, run_spec, stderr, stdout};
@@ -46,7 +46,7 @@ fn clean_oblique_records(method: Method) -> Vec<Record> {
                 &k,
                 &truth,
                 method,
-                &PerceptionSpec::default(),
+                &PerceptionSettings::default(),
             )
         })
         .collect()
@@ -97,10 +97,10 @@ fn the_body_mask_tells_what_occludes_the_rim() {
     // Something in front hides a third of the rim: the occluder's straight edge is not the
     // rim, and the body mask says so (seed 1, the benchmark's occluded views).
     let k = Intrinsics::default();
-    let aware = PerceptionSpec::default();
-    let unaware = PerceptionSpec {
+    let aware = PerceptionSettings::default();
+    let unaware = PerceptionSettings {
         occlusion_aware: false,
-        ..PerceptionSpec::default()
+        ..PerceptionSettings::default()
     };
     let (mut on, mut off) = (Vec::new(), Vec::new());
     for view in views(70, 1, &k)
@@ -114,7 +114,7 @@ fn the_body_mask_tells_what_occludes_the_rim() {
             opening: rendered.opening[0].clone(),
         };
         degrade(&mut inputs, view.degradation, view.seed);
-        let error = |s: &PerceptionSpec| {
+        let error = |s: &PerceptionSettings| {
             perceive(&inputs, &k, 0.05, 1.2, s).map_or(f64::INFINITY, |e| {
                 (nalgebra::Vector3::from(e.opening_camera_m)
                     - nalgebra::Vector3::from(truth.opening_camera_m))
@@ -139,7 +139,7 @@ fn the_body_mask_tells_what_occludes_the_rim() {
 fn the_perception_benchmark_gives_the_same_records_for_any_number_of_threads() {
     let k = Intrinsics::default();
     let strip = |jobs| {
-        let bench = run_perception_bench(7, 5, &k, jobs, &PerceptionSpec::default(), &|| {})
+        let bench = run_perception_bench(7, 5, &k, jobs, &PerceptionSettings::default(), &|| {})
             .expect("bench runs");
         bench
             .records

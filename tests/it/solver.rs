@@ -5,8 +5,8 @@ use cylrun::mission::{Mission, load_mission};
 use cylrun::observe::{Target, camera_fk, observation_geometry};
 use cylrun::pipeline::{Solved, solve_target};
 use cylrun::refine::{RefineSettings, refine};
-use cylrun::search::{SearchOutcome, SearchSettings, search};
-use cylrun::spec::RefineMode;
+use cylrun::search::{SearchOutcome, search};
+use cylrun::settings::RefineMode;
 use nalgebra::{Unit, Vector3};
 
 use super::common::at;
@@ -33,7 +33,7 @@ fn a_reachable_target_yields_candidates_inside_the_observation_region() {
             &graph,
             &m.robot.chain,
             std::slice::from_ref(&q0),
-            &SearchSettings::from(&m.solver),
+            &m.search,
         );
         let SearchOutcome::Feasible(candidates) = result.outcome else {
             panic!("{} should be reachable", task.id);
@@ -71,7 +71,7 @@ fn an_unreachable_target_is_a_no_feasible_view_outcome_with_violated_terms() {
         &graph,
         &m.robot.chain,
         std::slice::from_ref(&q0),
-        &SearchSettings::from(&m.solver),
+        &m.search,
     );
     match result.outcome {
         SearchOutcome::NoFeasibleView { best, violated } => {
@@ -90,7 +90,7 @@ fn search_results_are_identical_on_one_and_two_threads() {
     let m = mission("specs/astm_bottom_given.yaml");
     let q0 = start(&m);
     let graph = graph_for(&m, 0, m.targets[0].known_target().expect("pose"), &q0);
-    let settings = SearchSettings::from(&m.solver);
+    let settings = m.search.clone();
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -112,7 +112,7 @@ fn refinement_never_worsens_the_lexicographic_cost() {
     for mode in [RefineMode::Quality, RefineMode::Robust] {
         let settings = RefineSettings {
             mode,
-            ..RefineSettings::from(&m.solver.refine)
+            ..m.refine.clone()
         };
         for (i, task) in m.targets.iter().enumerate() {
             let graph = graph_for(&m, i, task.known_target().expect("pose"), &q0);
@@ -120,7 +120,7 @@ fn refinement_never_worsens_the_lexicographic_cost() {
                 &graph,
                 &m.robot.chain,
                 std::slice::from_ref(&q0),
-                &SearchSettings::from(&m.solver),
+                &m.search,
             )
             .outcome
             else {
@@ -157,7 +157,7 @@ fn robust_refinement_strictly_increases_the_smallest_slack() {
         &graph,
         &m.robot.chain,
         std::slice::from_ref(&q0),
-        &SearchSettings::from(&m.solver),
+        &m.search,
     )
     .outcome
     else {
@@ -165,7 +165,7 @@ fn robust_refinement_strictly_increases_the_smallest_slack() {
     };
     let settings = RefineSettings {
         mode: RefineMode::Robust,
-        ..RefineSettings::from(&m.solver.refine)
+        ..m.refine.clone()
     };
     let r = refine(&graph, &m.robot.chain, &candidates[0], &settings);
     let rec = r.refinement.expect("refined");
@@ -191,7 +191,7 @@ fn optional_clearance_and_acuity_terms_hold_at_the_candidates() {
         &graph,
         &m.robot.chain,
         std::slice::from_ref(&q0),
-        &SearchSettings::from(&m.solver),
+        &m.search,
     )
     .outcome
     else {
@@ -245,7 +245,7 @@ fn a_target_the_local_seeds_miss_is_found_by_the_escalated_search() {
     };
     let solve = |m: &Mission| solve_target(m, &m.targets[0], target.clone(), &q0, None);
 
-    m.solver.escalation_seeds = 0;
+    m.search.escalation_seeds = 0;
     let once = solve(&m);
     assert!(
         matches!(once.outcome, Solved::NoFeasibleView { .. }),
@@ -254,7 +254,7 @@ fn a_target_the_local_seeds_miss_is_found_by_the_escalated_search() {
     assert!(!once.stats.escalated);
     assert_eq!(once.stats.seeds, 48);
 
-    m.solver.escalation_seeds = 256;
+    m.search.escalation_seeds = 256;
     let escalated = solve(&m);
     assert!(escalated.stats.escalated);
     assert_eq!(escalated.stats.seeds, 48 + 256);

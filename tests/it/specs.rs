@@ -89,7 +89,7 @@ fn errors_render_as_json_and_github_annotations() {
     let line = stderr(&github);
     assert!(
         line.starts_with(&format!(
-            "::error file={file},line=6,col=31,title=cylrun::spec::diameter_order::"
+            "::error file={file},line=6,col=31,title=cylrun::dsl::diameter_order::"
         )),
         "{line}"
     );

@@ -19,9 +19,10 @@ pub use degrade::{Degradation, degrade};
 pub use table::{Row, markdown, rows};
 pub use views::{CAVITY, View, views};
 
+use super::BenchError;
 use crate::perceive::{Inputs, perceive, perceive_naive};
 use crate::robot::Intrinsics;
-use crate::spec::{PerceptionSpec, PoseModel};
+use crate::settings::{PerceptionSettings, PoseModel};
 
 /// A perception method under test.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -86,11 +87,11 @@ pub struct PerceptionBench {
 }
 
 /// The paper's §III-C: its pose formulas, without the occlusion cue.
-fn paper_settings() -> PerceptionSpec {
-    PerceptionSpec {
+fn paper_settings() -> PerceptionSettings {
+    PerceptionSettings {
         pose: PoseModel::Paper,
         occlusion_aware: false,
-        ..PerceptionSpec::default()
+        ..PerceptionSettings::default()
     }
 }
 
@@ -102,7 +103,7 @@ pub fn evaluate(
     k: &Intrinsics,
     truth: &crate::sim::GroundTruth,
     method: Method,
-    cylrun: &PerceptionSpec,
+    cylrun: &PerceptionSettings,
 ) -> Record {
     let (inner, outer, _) = CAVITY;
     let started = Instant::now();
@@ -143,15 +144,15 @@ pub fn evaluate(
 /// Runs `n` views from `seed` with `jobs` threads, the `cylrun` method with `cylrun` settings.
 ///
 /// # Errors
-/// A message when the worker threads cannot start.
+/// [`BenchError`] when the worker threads cannot start.
 pub fn run_perception_bench(
     n: usize,
     seed: u64,
     k: &Intrinsics,
     jobs: usize,
-    cylrun: &PerceptionSpec,
+    cylrun: &PerceptionSettings,
     tick: &(dyn Fn() + Sync),
-) -> Result<PerceptionBench, String> {
+) -> Result<PerceptionBench, BenchError> {
     let started = Instant::now();
     let views = views(n, seed, k);
     let one = |view: &View| {
@@ -172,7 +173,10 @@ pub fn run_perception_bench(
     let records: Vec<Record> = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
-        .map_err(|e| format!("cannot start {jobs} worker threads: {e}"))?
+        .map_err(|e| BenchError::Threads {
+            jobs,
+            reason: e.to_string(),
+        })?
         .install(|| views.par_iter().map(one).collect::<Vec<_>>())
         .into_iter()
         .flatten()

@@ -45,6 +45,14 @@ fn parse_with_unit(text: &str, units: &[(&str, f64)]) -> Option<f64> {
     Some(value * factor)
 }
 
+/// A length or angle on the command line that cannot be parsed.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("expected {expected}")]
+pub struct UnitError {
+    /// What was expected, with an example and the units.
+    pub expected: String,
+}
+
 macro_rules! quantity {
     ($name:ident, $units:expr, $what:literal, $si:literal, $example:literal) => {
         #[doc = concat!("A ", $what, " in ", $si, "; in YAML a number (", $si, ") or a string with a unit such as `", $example, "`.")]
@@ -59,20 +67,20 @@ macro_rules! quantity {
         }
 
         impl std::str::FromStr for $name {
-            type Err = String;
+            type Err = UnitError;
             /// Parses `0.05` (SI) or a number with a unit, as on the command line.
-            fn from_str(text: &str) -> Result<Self, String> {
+            fn from_str(text: &str) -> Result<Self, UnitError> {
                 text.trim()
                     .parse::<f64>()
                     .ok()
                     .or_else(|| parse_with_unit(text, $units))
                     .filter(|v| v.is_finite())
                     .map($name)
-                    .ok_or_else(|| {
-                        format!(
-                            concat!("expected a ", $what, " such as `", $example, "` (units: {})"),
+                    .ok_or_else(|| UnitError {
+                        expected: format!(
+                            concat!("a ", $what, " such as `", $example, "` (units: {})"),
                             $units.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
-                        )
+                        ),
                     })
             }
         }

@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use super::source_map::{Place, SourceMap};
 
-/// The kind of a spec error; its code is stable (`cylrun::spec::<code>`).
+/// The kind of a spec error; its code is stable (`cylrun::dsl::<code>`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorKind {
@@ -200,7 +200,7 @@ impl std::error::Error for SpecError {}
 
 impl Diagnostic for SpecError {
     fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
-        Some(Box::new(format!("cylrun::spec::{}", self.kind.code())))
+        Some(Box::new(format!("cylrun::dsl::{}", self.kind.code())))
     }
 
     fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
@@ -263,7 +263,7 @@ pub fn render_github(errors: &[SpecError]) -> String {
         if let (Some(l), Some(c)) = (e.line, e.column) {
             props.push_str(&format!(",line={l},col={c}"));
         }
-        props.push_str(&format!(",title=cylrun::spec::{}", e.kind.code()));
+        props.push_str(&format!(",title=cylrun::dsl::{}", e.kind.code()));
         let mut text = e.message.clone();
         if !e.expected.is_empty() {
             text.push_str(&format!(" (expected {})", e.expected));

@@ -28,14 +28,24 @@ pub struct CompiledSchema {
     pub validator: Validator,
 }
 
-fn compile(json: Value) -> Result<CompiledSchema, String> {
-    let validator = jsonschema::validator_for(&json).map_err(|e| e.to_string())?;
+/// A built-in schema that does not compile (a bug in cylrun, never the user's input).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the built-in schema does not compile: {reason}")]
+pub struct SchemaError {
+    /// The validator's message.
+    pub reason: String,
+}
+
+fn compile(json: Value) -> Result<CompiledSchema, SchemaError> {
+    let validator = jsonschema::validator_for(&json).map_err(|e| SchemaError {
+        reason: e.to_string(),
+    })?;
     Ok(CompiledSchema { json, validator })
 }
 
 /// The mission schema, compiled once.
-pub fn mission_schema() -> Result<&'static CompiledSchema, String> {
-    static SCHEMA: OnceLock<Result<CompiledSchema, String>> = OnceLock::new();
+pub fn mission_schema() -> Result<&'static CompiledSchema, SchemaError> {
+    static SCHEMA: OnceLock<Result<CompiledSchema, SchemaError>> = OnceLock::new();
     SCHEMA
         .get_or_init(|| compile(schema_of::<MissionSpec>()))
         .as_ref()
@@ -43,8 +53,8 @@ pub fn mission_schema() -> Result<&'static CompiledSchema, String> {
 }
 
 /// The platform schema, compiled once.
-pub fn platform_schema() -> Result<&'static CompiledSchema, String> {
-    static SCHEMA: OnceLock<Result<CompiledSchema, String>> = OnceLock::new();
+pub fn platform_schema() -> Result<&'static CompiledSchema, SchemaError> {
+    static SCHEMA: OnceLock<Result<CompiledSchema, SchemaError>> = OnceLock::new();
     SCHEMA
         .get_or_init(|| compile(schema_of::<PlatformSpec>()))
         .as_ref()
@@ -53,13 +63,13 @@ pub fn platform_schema() -> Result<&'static CompiledSchema, String> {
 
 fn load_with<T: DeserializeOwned>(
     path: &Path,
-    schema: Result<&'static CompiledSchema, String>,
+    schema: Result<&'static CompiledSchema, SchemaError>,
 ) -> Result<Loaded<T>, Vec<SpecError>> {
     let schema = schema.map_err(|e| {
         vec![SpecError::file(
             ErrorKind::Schema,
             path,
-            format!("internal error: the built-in schema does not compile: {e}"),
+            format!("internal error: {e}"),
         )]
     })?;
     load_document(path, &schema.validator, &schema.json)

@@ -6,9 +6,8 @@ use serde::{Deserialize, Serialize};
 
 use super::common::{ObstacleSpec, PostureRef, RobotSpec};
 use super::platform::PlatformSpec;
-use super::settings::{
-    BenchSpec, DispatchSpec, ExecutionSpec, PerceptionSpec, PlannerSpec, SolverSpec,
-};
+use super::settings::{BenchSpec, DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec};
+use crate::settings::PerceptionSettings;
 use super::units::{Angle, Length};
 
 /// A mission: inspect the bottom of one or more cylindrical cavities with an eye-in-hand camera.
@@ -53,7 +52,7 @@ pub struct MissionSpec {
     pub dispatch: DispatchSpec,
     /// Perception settings (every gate and weight of the front end).
     #[serde(default)]
-    pub perception: PerceptionSpec,
+    pub perception: PerceptionSettings,
     /// Settings of `cylrun bench` (a benchmark spec may have no targets: it generates them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bench: Option<BenchSpec>,

@@ -25,13 +25,11 @@ pub use mission::{
 };
 pub use platform::{LimitsSpec, PlatformSpec};
 pub use schema::{
-    CompiledSchema, load_mission_spec, load_platform_spec, mission_schema, platform_schema,
-    schema_of,
+    CompiledSchema, SchemaError, load_mission_spec, load_platform_spec, mission_schema,
+    platform_schema, schema_of,
 };
 pub use settings::{
-    BenchSpec, CavityDims, DispatchMode, DispatchSpec, ExecutionSpec, HardWeightsSpec,
-    PerceptionSpec, PlannerSpec, PoseModel, QualityWeightsSpec, RefineMode, RefineSpec, SolverSpec,
-    WeightsSpec,
+    BenchSpec, CavityDims, DispatchSpec, ExecutionSpec, PlannerSpec, RefineSpec, SolverSpec,
 };
 pub use source_map::{Place, SourceMap, escape_segment};
-pub use units::{Angle, Length};
+pub use units::{Angle, Length, UnitError};

@@ -1,0 +1,155 @@
+//! One target, start to end: its source, a visit, the second look, the verification of the
+//! measured state; the evidence goes to [`crate::report::target_report`].
+
+use std::time::Instant;
+
+use crate::mission::{TargetSource, TargetTask};
+use crate::observe::Target;
+use crate::report::{
+    CavityReport, MotionReport, TargetBase, TargetEvidence, TargetReport, Verified, VisitEnd,
+    target_report,
+};
+use crate::verify::{Verification, verify};
+
+use super::run::{Event, Runner};
+use super::second_look::LookNext;
+use super::source::{Resolved, SourceFailure};
+
+impl Runner<'_> {
+    /// One target, start to end. Returns its record and the measured end state.
+    pub(super) fn inspect(
+        &mut self,
+        task: &TargetTask,
+        source: (Resolved, f64),
+        measured: &[f64],
+    ) -> (TargetReport, Option<Vec<f64>>) {
+        let started = Instant::now();
+        let (resolved, source_s) = source;
+        let mut evidence = TargetEvidence {
+            id: task.id.clone(),
+            cavity: CavityReport {
+                inner_radius_m: task.cavity.inner_radius,
+                outer_radius_m: task.cavity.outer_radius,
+                length_m: task.cavity.length,
+            },
+            truth_base: task.truth.map(|(o, a)| TargetBase {
+                opening_m: o.into(),
+                axis: a.into_inner().into(),
+            }),
+            thresholds: task.constraints.clone(),
+            measured_start_rad: measured.to_vec(),
+            perception: resolved.record,
+            source_failure: None,
+            visit: None,
+            set_aside: Vec::new(),
+            second_look: None,
+            verified: None,
+            source_s,
+            total_s: 0.0,
+        };
+        let end = self.stages(task, resolved.target, measured, &mut evidence);
+        evidence.total_s = started.elapsed().as_secs_f64() + source_s;
+        (target_report(evidence), end)
+    }
+
+    /// The stages after the source, filling `e`; returns the measured end state.
+    fn stages(
+        &mut self,
+        task: &TargetTask,
+        target: Result<Target, SourceFailure>,
+        measured: &[f64],
+        e: &mut TargetEvidence,
+    ) -> Option<Vec<f64>> {
+        let mut target = match target {
+            Ok(t) => t,
+            Err(why) => {
+                e.source_failure = Some(why.to_string());
+                return None;
+            }
+        };
+        let first = self.visit(task, target.clone(), measured);
+        let VisitEnd::Executed(approach) = &first.end else {
+            let end = first.end_state();
+            e.visit = Some(first);
+            return end;
+        };
+        let mut motion = approach.clone();
+        let second_look = matches!(
+            task.source,
+            TargetSource::Capture {
+                second_look: true,
+                ..
+            }
+        );
+        if !second_look {
+            e.visit = Some(first);
+        } else {
+            let look = self.second_look(task, &target, motion.clone(), e.perception.as_ref());
+            e.source_s += look.capture_s;
+            e.second_look = Some(look.record);
+            match look.next {
+                LookNext::KeepFirst => e.visit = Some(first),
+                LookNext::Stay { closer, set_aside } => {
+                    target = closer;
+                    e.visit = Some(first);
+                    e.set_aside.extend(set_aside);
+                }
+                LookNext::Moved { closer, visit } => {
+                    e.set_aside.push(first);
+                    let VisitEnd::Executed(moved) = &visit.end else {
+                        let end = visit.end_state();
+                        e.visit = Some(visit);
+                        return end;
+                    };
+                    motion = moved.clone();
+                    target = closer;
+                    e.visit = Some(visit);
+                }
+            }
+        }
+        let end = Some(motion.achieved_joints_rad.clone());
+        e.verified = Some(self.verify(task, &target, &motion));
+        end
+    }
+
+    /// The verification at joint values `q` against `target`.
+    pub(super) fn check(&self, task: &TargetTask, target: &Target, q: &[f64]) -> Verification {
+        let robot = &self.mission.robot;
+        verify(
+            &robot.chain,
+            &robot.tip_from_camera,
+            &robot.intrinsics,
+            target,
+            &task.constraints,
+            q,
+            &self.mission.platform.world_from_base.inverse(),
+        )
+    }
+
+    /// Verifies the measured end state of `motion`: against the truth when the simulation knows
+    /// it (axis sign as the robot saw it), else against `target`.
+    fn verify(&mut self, task: &TargetTask, target: &Target, motion: &MotionReport) -> Verified {
+        (self.progress)(Event::Stage("verify"));
+        let started = Instant::now();
+        let q = &motion.achieved_joints_rad;
+        let truth = task
+            .truth
+            .and_then(|_| task.true_target())
+            .map(|t| t.facing(&self.camera_at(q)));
+        let verification = self.check(task, truth.as_ref().unwrap_or(target), q);
+        let perceived = truth.is_some().then(|| self.check(task, target, q));
+        Verified {
+            verification,
+            perceived,
+            verify_s: started.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The camera's position at joint values `q`.
+    fn camera_at(&self, q: &[f64]) -> nalgebra::Vector3<f64> {
+        let robot = &self.mission.robot;
+        crate::observe::camera_fk(&robot.chain, q, &robot.tip_from_camera)
+            .translation
+            .vector
+    }
+}

@@ -1,0 +1,26 @@
+//! Stage settings: what `mission::compile` hands each pipeline stage, in SI units.
+//!
+//! Each is a plain struct whose `Default` is the paper's value (§IV-A) or cylrun's documented
+//! default, with a `validate()` beside it that lists every [`Problem`] (Clarabel's settings
+//! style). The YAML DSL (`crate::dsl`) takes its defaults from here, so each value is written
+//! once; only `mission` and `cli` see the DSL types.
+
+mod bench;
+mod dispatch;
+mod execution;
+mod perception;
+mod planner;
+mod problem;
+mod refine;
+mod search;
+mod weights;
+
+pub use bench::{BenchCavity, BenchSettings};
+pub use dispatch::{DispatchMode, DispatchSettings};
+pub use execution::ExecutionSettings;
+pub use perception::{PerceptionSettings, PoseModel};
+pub use planner::PlannerSettings;
+pub use problem::{Problem, ProblemKind, Problems};
+pub use refine::{RefineMode, RefineSettings};
+pub use search::SearchSettings;
+pub use weights::{HardWeights, QualityWeights, Weights};
