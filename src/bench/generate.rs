@@ -11,9 +11,9 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+use super::error::BenchError;
 use crate::observe::orthonormal_pair;
 use crate::robot::{Intrinsics, Iso};
-use super::error::BenchError;
 use crate::settings::BenchSettings;
 
 /// One target configuration, in the robot base frame.

@@ -78,16 +78,21 @@ impl Strategy {
     }
 }
 
+/// A strategy name that is not one of [`Strategy::ALL`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown strategy `{name}` (strategies: {})", Strategy::ALL.map(Strategy::name).join(", "))]
+pub struct UnknownStrategy {
+    /// The name given.
+    pub name: String,
+}
+
 impl FromStr for Strategy {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownStrategy;
+    fn from_str(s: &str) -> Result<Self, UnknownStrategy> {
         Strategy::ALL
             .into_iter()
             .find(|x| x.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Strategy::ALL.iter().map(|x| x.name()).collect();
-                format!("unknown strategy `{s}` (strategies: {})", names.join(", "))
-            })
+            .ok_or_else(|| UnknownStrategy { name: s.to_owned() })
     }
 }
 

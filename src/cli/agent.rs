@@ -5,8 +5,7 @@ use std::sync::Arc;
 
 use clap::Args;
 
-use super::Exit;
-use super::validate::print_errors;
+use super::{Exit, Failure};
 use crate::dispatch::{AgentCore, AgentServer, Endpoints, PlatformInfo, open};
 use crate::mission::load_platform;
 use crate::settings::ExecutionSettings;
@@ -48,17 +47,12 @@ pub struct AgentArgs {
 }
 
 /// Serves until the process is stopped.
-pub fn run(args: &AgentArgs) -> Exit {
-    let (platform, robot) = match load_platform(&args.platform) {
-        Ok(ok) => ok,
-        Err(errors) => {
-            print_errors(&errors, super::MessageFormat::Human);
-            return Exit::InvalidInput;
-        }
-    };
+pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
+    let (platform, robot) = load_platform(&args.platform).map_err(Failure::spec)?;
     let Some(start) = robot.start.clone() else {
-        eprintln!("cylrun: the platform has no start posture");
-        return Exit::InvalidInput;
+        return Err(Failure::Input(
+            "the platform has no start posture".to_owned(),
+        ));
     };
     let dof = robot.model.chain.dof();
     let info = PlatformInfo {
@@ -73,13 +67,8 @@ pub fn run(args: &AgentArgs) -> Exit {
     };
     let mut arm = SimulatedArm::new(info, start, model);
     if let Some(spec) = &args.camera_scene {
-        match crate::mission::load_mission(spec) {
-            Ok(m) => arm = arm.with_camera(crate::sim::SimCamera::for_mission(&m)),
-            Err(errors) => {
-                print_errors(&errors, super::MessageFormat::Human);
-                return Exit::InvalidInput;
-            }
-        }
+        let m = crate::mission::load_mission(spec).map_err(Failure::spec)?;
+        arm = arm.with_camera(crate::sim::SimCamera::for_mission(&m));
     }
     let core = Arc::new(AgentCore::new(Box::new(arm)));
     let listen = if args.listen.is_empty() && args.connect.is_empty() && args.zenoh_config.is_none()
@@ -93,14 +82,7 @@ pub fn run(args: &AgentArgs) -> Exit {
         connect: args.connect.clone(),
         config_file: args.zenoh_config.clone(),
     };
-    let server = match open(&endpoints).and_then(|s| AgentServer::start(s, core, &args.key_prefix))
-    {
-        Ok(server) => server,
-        Err(message) => {
-            eprintln!("cylrun: {message}");
-            return Exit::Dispatch;
-        }
-    };
+    let server = open(&endpoints).and_then(|s| AgentServer::start(s, core, &args.key_prefix))?;
     println!(
         "agent ready: platform `{}` · {} · keys {} (execute, joint_states, cancel, agent)",
         platform.name,

@@ -3,8 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::validate::print_errors;
-use super::{Exit, MessageFormat};
+use super::{Exit, Failure};
 use crate::bench::output::{BenchOutput, markdown, write_all};
 use crate::bench::{Strategy, run_bench};
 use crate::mission::load_mission;
@@ -16,14 +15,8 @@ pub fn run(
     strategies: &[Strategy],
     out: Option<&Path>,
     jobs: Option<usize>,
-) -> Exit {
-    let mission = match load_mission(spec) {
-        Ok(m) => m,
-        Err(errors) => {
-            print_errors(&errors, MessageFormat::Human);
-            return Exit::InvalidInput;
-        }
-    };
+) -> Result<Exit, Failure> {
+    let mission = load_mission(spec).map_err(Failure::spec)?;
     let strategies = if strategies.is_empty() {
         Strategy::ALL.to_vec()
     } else {
@@ -33,13 +26,7 @@ pub fn run(
     let configurations = mission.bench.as_ref().map_or(100, |b| b.configurations) as u64;
     let counter = super::progress::Counter::new(configurations * strategies.len() as u64, "trials");
     let tick = || counter.tick();
-    let run = match run_bench(&mission, targets, &strategies, jobs, &tick) {
-        Ok(run) => run,
-        Err(message) => {
-            eprintln!("cylrun: {message}");
-            return Exit::InvalidInput;
-        }
-    };
+    let run = run_bench(&mission, targets, &strategies, jobs, &tick)?;
     counter.finish();
     let n = run.configurations.len();
     let text = markdown(&run.rows, &run.records, n);
@@ -60,19 +47,12 @@ pub fn run(
         rows: &run.rows,
         trials: &run.records,
     };
-    match write_all(&dir, &output, &text) {
-        Ok(()) => {
-            println!(
-                "\n{n} configurations × {} strategies in {:.1} s on {jobs} threads; files: {}/bench.{{md,json,csv,html}}",
-                strategies.len(),
-                run.wall_s,
-                dir.display()
-            );
-            Exit::Success
-        }
-        Err(e) => {
-            eprintln!("cylrun: cannot write {}: {e}", dir.display());
-            Exit::Internal
-        }
-    }
+    write_all(&dir, &output, &text).map_err(|e| Failure::write(&dir, e))?;
+    println!(
+        "\n{n} configurations × {} strategies in {:.1} s on {jobs} threads; files: {}/bench.{{md,json,csv,html}}",
+        strategies.len(),
+        run.wall_s,
+        dir.display()
+    );
+    Ok(Exit::Success)
 }

@@ -3,35 +3,28 @@
 
 use std::path::Path;
 
-use super::Exit;
+use super::{Exit, Failure};
 use crate::bench::perception::{markdown, rows, run_perception_bench};
 use crate::report::write_atomic;
 use crate::robot::Intrinsics;
 
 /// Runs `n` views from `seed` and writes the tables and records to `out`.
-pub fn run(n: usize, seed: u64, out: &Path, jobs: Option<usize>, settings: Option<&Path>) -> Exit {
+pub fn run(
+    n: usize,
+    seed: u64,
+    out: &Path,
+    jobs: Option<usize>,
+    settings: Option<&Path>,
+) -> Result<Exit, Failure> {
     if n == 0 {
-        eprintln!("cylrun: --n must be at least 1");
-        return Exit::InvalidInput;
+        return Err(Failure::Input("--n must be at least 1".to_owned()));
     }
-    let settings = match super::perceive::read_settings(settings) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("cylrun: {e}");
-            return Exit::InvalidInput;
-        }
-    };
+    let settings = super::perceive::read_settings(settings)?;
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let k = Intrinsics::default();
     let counter = super::progress::Counter::new(n as u64, "views");
     let tick = || counter.tick();
-    let bench = match run_perception_bench(n, seed, &k, jobs, &settings, &tick) {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("cylrun: {e}");
-            return Exit::Internal;
-        }
-    };
+    let bench = run_perception_bench(n, seed, &k, jobs, &settings, &tick)?;
     counter.finish();
     let text = markdown(&bench.records, n, seed);
     print!("{text}");
@@ -54,18 +47,11 @@ pub fn run(n: usize, seed: u64, out: &Path, jobs: Option<usize>, settings: Optio
         let bytes = serde_json::to_vec_pretty(&json).map_err(std::io::Error::other)?;
         write_atomic(&out.join("bench_perception.json"), &bytes)
     };
-    match write() {
-        Ok(()) => {
-            eprintln!(
-                "{n} views in {:.1} s on {jobs} threads; wrote {}/bench_perception.{{md,json}}",
-                bench.wall_s,
-                out.display()
-            );
-            Exit::Success
-        }
-        Err(e) => {
-            eprintln!("cylrun: cannot write {}: {e}", out.display());
-            Exit::Internal
-        }
-    }
+    write().map_err(|e| Failure::write(out, e))?;
+    eprintln!(
+        "{n} views in {:.1} s on {jobs} threads; wrote {}/bench_perception.{{md,json}}",
+        bench.wall_s,
+        out.display()
+    );
+    Ok(Exit::Success)
 }

@@ -3,10 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use super::Exit;
+use super::{Exit, Failure};
+use crate::dsl::Length;
 use crate::perceive::{Estimate, Inputs, band_overlay, estimate_overlay, find_rim, perceive};
 use crate::robot::Intrinsics;
-use crate::dsl::Length;
 use crate::settings::PerceptionSettings;
 
 /// Arguments of `cylrun perceive`.
@@ -42,37 +42,31 @@ pub struct PerceiveArgs {
     pub debug: Option<PathBuf>,
 }
 
-fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T, String> {
+fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T, Failure> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read the {what} `{}`: {e}", path.display()))?;
+        .map_err(|e| Failure::Input(format!("cannot read the {what} `{}`: {e}", path.display())))?;
     serde_saphyr::from_str(&text)
-        .map_err(|e| format!("the {what} `{}` is invalid: {e}", path.display()))
+        .map_err(|e| Failure::Input(format!("the {what} `{}` is invalid: {e}", path.display())))
 }
 
 /// Perception settings from a YAML file (a mission's `perception` section), checked; the
 /// defaults without one.
-pub(super) fn read_settings(path: Option<&Path>) -> Result<PerceptionSettings, String> {
+pub(super) fn read_settings(path: Option<&Path>) -> Result<PerceptionSettings, Failure> {
     let s = path.map_or(Ok(PerceptionSettings::default()), |p| {
         read_yaml(p, "perception settings")
     })?;
     match s.validate().into_vec().into_iter().next() {
-        Some(problem) => Err(problem.message),
+        Some(problem) => Err(Failure::Input(problem.message)),
         None => Ok(s),
     }
 }
 
-fn check_camera(k: &Intrinsics, path: &Path) -> Result<(), String> {
-    let values = [k.fx, k.fy, k.cx, k.cy];
-    if k.width == 0
-        || k.height == 0
-        || values.iter().any(|v| !v.is_finite())
-        || k.fx <= 0.0
-        || k.fy <= 0.0
-    {
-        return Err(format!(
+fn check_camera(k: &Intrinsics, path: &Path) -> Result<(), Failure> {
+    if !k.validate().into_vec().is_empty() {
+        return Err(Failure::Input(format!(
             "the camera `{}` needs a nonzero size and finite, positive focal lengths",
             path.display()
-        ));
+        )));
     }
     Ok(())
 }
@@ -131,71 +125,61 @@ fn write_debug(
     estimate: Option<&Estimate>,
     s: &PerceptionSettings,
     ratio: f64,
-) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
+) -> Result<Vec<PathBuf>, Failure> {
+    std::fs::create_dir_all(dir).map_err(|e| Failure::write(dir, e))?;
     let mut written = Vec::new();
     let gray = image::DynamicImage::ImageRgb8(inputs.rgb.clone()).to_luma8();
     if let Some(rim) = find_rim(&gray, &inputs.opening, &inputs.body, s, ratio) {
         let path = dir.join("band.png");
         band_overlay(inputs, &rim, s)
             .save(&path)
-            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+            .map_err(|e| Failure::write(&path, e))?;
         written.push(path);
     }
     if let Some(e) = estimate {
         let path = dir.join("estimate.png");
         estimate_overlay(inputs, e)
             .save(&path)
-            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+            .map_err(|err| Failure::write(&path, err))?;
         written.push(path);
     }
     Ok(written)
 }
 
 /// Runs `cylrun perceive`.
-pub fn run(args: &PerceiveArgs) -> Exit {
-    let setup = || -> Result<(Intrinsics, PerceptionSettings), String> {
+pub fn run(args: &PerceiveArgs) -> Result<Exit, Failure> {
+    let setup = || -> Result<(Intrinsics, PerceptionSettings), Failure> {
         let k: Intrinsics = read_yaml(&args.camera, "camera")?;
         check_camera(&k, &args.camera)?;
         let s = read_settings(args.settings.as_deref())?;
         let d = args.diameter.si();
         if d <= 0.0 {
-            return Err(format!("--diameter must be positive, got {d} m"));
+            return Err(Failure::Input(format!(
+                "--diameter must be positive, got {d} m"
+            )));
         }
         if let Some(outer) = args.outer_diameter
             && outer.si() <= d
         {
-            return Err(format!(
+            return Err(Failure::Input(format!(
                 "--outer-diameter ({} m) must exceed --diameter ({d} m)",
                 outer.si()
-            ));
+            )));
         }
         Ok((k, s))
     };
-    let (k, s) = match setup() {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("cylrun: {e}");
-            return Exit::InvalidInput;
-        }
-    };
-    let inputs = match Inputs::read(&args.image, &args.body_mask, &args.rim_mask) {
-        Ok(i) => i,
-        Err(e) => {
-            eprintln!("cylrun: {e}");
-            return Exit::InvalidInput;
-        }
-    };
+    let (k, s) = setup()?;
+    let inputs = Inputs::read(&args.image, &args.body_mask, &args.rim_mask)
+        .map_err(|e| Failure::Input(e.to_string()))?;
     if inputs.rgb.dimensions() != (k.width, k.height) {
-        eprintln!(
-            "cylrun: the image is {}×{} but the camera `{}` is {}×{}",
+        return Err(Failure::Input(format!(
+            "the image is {}×{} but the camera `{}` is {}×{}",
             inputs.rgb.width(),
             inputs.rgb.height(),
             args.camera.display(),
             k.width,
             k.height
-        );
-        return Exit::InvalidInput;
+        )));
     }
     let d = args.diameter.si();
     let ratio = args.outer_diameter.map_or(1.2, |o| o.si() / d);
@@ -207,30 +191,26 @@ pub fn run(args: &PerceiveArgs) -> Exit {
                     eprintln!("wrote {}", p.display());
                 }
             }
-            Err(e) => eprintln!("cylrun: {e}"),
+            Err(e) => e.print(),
         }
     }
     match result {
         Ok(e) => {
             if args.json {
-                match serde_json::to_string_pretty(&e) {
-                    Ok(text) => println!("{text}"),
-                    Err(err) => {
-                        eprintln!("cylrun: {err}");
-                        return Exit::Internal;
-                    }
-                }
+                let text = serde_json::to_string_pretty(&e)
+                    .map_err(|err| Failure::write(Path::new("-"), err))?;
+                println!("{text}");
             } else {
                 print_human(&e);
             }
-            Exit::Success
+            Ok(Exit::Success)
         }
         Err(failure) => {
             if args.json {
                 println!("{}", serde_json::json!({ "failure": failure }));
             }
             eprintln!("cylrun: perception failed: {failure}");
-            Exit::TargetFailed
+            Ok(Exit::TargetFailed)
         }
     }
 }

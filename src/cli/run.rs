@@ -2,25 +2,12 @@
 
 use std::path::{Path, PathBuf};
 
-use super::validate::print_errors;
-use super::{Exit, MessageFormat};
+use super::{Exit, Failure};
 use crate::dispatch::{DispatchOverrides, connect};
 use crate::mission::load_mission;
 use crate::pipeline::{Event, RunOptions, new_run_id, run_mission};
-use crate::report::{Outcome, Report, summary_table};
+use crate::report::summary_table;
 use crate::sim::SimulatedArm;
-
-/// The exit code of a finished run.
-pub fn exit_for(report: &Report) -> Exit {
-    let outcomes: Vec<Outcome> = report.targets.iter().map(|t| t.outcome).collect();
-    if outcomes.contains(&Outcome::DispatchFailed) {
-        Exit::Dispatch
-    } else if outcomes.iter().all(|o| *o == Outcome::Success) {
-        Exit::Success
-    } else {
-        Exit::TargetFailed
-    }
-}
 
 /// A progress display: a bar on a terminal, plain lines otherwise.
 fn progress(targets: usize) -> impl FnMut(Event) {
@@ -50,27 +37,19 @@ fn progress(targets: usize) -> impl FnMut(Event) {
 }
 
 /// Runs the mission at `spec`, writing the report to `out` (default `reports/<mission>/`).
-pub fn run(spec: &Path, out: Option<&Path>, overrides: &DispatchOverrides) -> Exit {
-    let mission = match load_mission(spec) {
-        Ok(m) => m,
-        Err(errors) => {
-            print_errors(&errors, MessageFormat::Human);
-            return Exit::InvalidInput;
-        }
-    };
+pub fn run(
+    spec: &Path,
+    out: Option<&Path>,
+    overrides: &DispatchOverrides,
+) -> Result<Exit, Failure> {
+    let mission = load_mission(spec).map_err(Failure::spec)?;
     let out_dir: PathBuf = out.map_or_else(
         || Path::new("reports").join(&mission.name),
         Path::to_path_buf,
     );
     let embedded = || Box::new(SimulatedArm::for_mission(&mission)) as _;
     let platform = &mission.platform.name;
-    let mut link = match connect(&mission.dispatch, platform, overrides, embedded) {
-        Ok(link) => link,
-        Err(e) => {
-            eprintln!("cylrun: {e}");
-            return Exit::Dispatch;
-        }
-    };
+    let mut link = connect(&mission.dispatch, platform, overrides, embedded)?;
     eprintln!("{}", link.description);
     let mut display = progress(mission.targets.len());
     let options = RunOptions {
@@ -79,19 +58,12 @@ pub fn run(spec: &Path, out: Option<&Path>, overrides: &DispatchOverrides) -> Ex
         progress: &mut display,
         run_id: new_run_id(),
     };
-    match run_mission(&mission, options) {
-        Ok(report) => {
-            print!("{}", summary_table(&report));
-            println!(
-                "report: {} and {}",
-                out_dir.join("report.json").display(),
-                out_dir.join("report.html").display()
-            );
-            exit_for(&report)
-        }
-        Err(e) => {
-            eprintln!("cylrun: {e}");
-            Exit::Internal
-        }
-    }
+    let report = run_mission(&mission, options)?;
+    print!("{}", summary_table(&report));
+    println!(
+        "report: {} and {}",
+        out_dir.join("report.json").display(),
+        out_dir.join("report.html").display()
+    );
+    Ok(Exit::of_report(&report))
 }

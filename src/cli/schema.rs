@@ -2,10 +2,10 @@
 
 use std::path::Path;
 
-use super::Exit;
+use super::{Exit, Failure};
 use crate::dispatch::{CaptureRequest, CaptureResult, ExecutionResult, JointState, Plan};
-use crate::report::Report;
 use crate::dsl::{MissionSpec, PlatformSpec, schema_of};
+use crate::report::Report;
 
 /// Every published schema: file name and document.
 pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {
@@ -32,7 +32,7 @@ pub fn render(schema: &serde_json::Value) -> String {
 }
 
 /// Writes the schemas to `out`, or with `check` compares them and reports drift.
-pub fn run(out: &Path, check: bool) -> Exit {
+pub fn run(out: &Path, check: bool) -> Result<Exit, Failure> {
     let mut drift = Vec::new();
     for (name, schema) in schemas() {
         let path = out.join(name);
@@ -43,23 +43,22 @@ pub fn run(out: &Path, check: bool) -> Exit {
             }
             continue;
         }
-        if let Err(e) = std::fs::create_dir_all(out).and_then(|()| std::fs::write(&path, text)) {
-            eprintln!("cylrun: cannot write {}: {e}", path.display());
-            return Exit::Internal;
-        }
+        std::fs::create_dir_all(out)
+            .and_then(|()| std::fs::write(&path, text))
+            .map_err(|e| Failure::write(&path, e))?;
         println!("wrote {}", path.display());
     }
     if drift.is_empty() {
         if check {
             println!("schemas in {} are up to date", out.display());
         }
-        Exit::Success
+        Ok(Exit::Success)
     } else {
         eprintln!(
             "cylrun: schemas differ from the types: {}\nrun `cylrun schema --out {}` and commit the result",
             drift.join(", "),
             out.display()
         );
-        Exit::TargetFailed
+        Ok(Exit::TargetFailed)
     }
 }

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use super::Exit;
+use super::{Exit, Failure};
 use crate::collision::derive_matrix;
 use crate::robot::load_chain;
 
@@ -14,29 +14,15 @@ pub fn run(
     samples: u32,
     seed: u64,
     out: Option<&Path>,
-) -> Exit {
-    let chain = match load_chain(urdf, base, tip) {
-        Ok(chain) => chain,
-        Err(e) => {
-            eprintln!("cylrun: {e}");
-            return Exit::InvalidInput;
-        }
-    };
+) -> Result<Exit, Failure> {
+    let chain = load_chain(urdf, base, tip).map_err(|e| Failure::Input(e.to_string()))?;
     let text = derive_matrix(&chain, samples, seed).to_yaml();
     match out {
-        Some(path) => match std::fs::write(path, text) {
-            Ok(()) => {
-                println!("wrote {}", path.display());
-                Exit::Success
-            }
-            Err(e) => {
-                eprintln!("cylrun: cannot write {}: {e}", path.display());
-                Exit::Internal
-            }
-        },
-        None => {
-            print!("{text}");
-            Exit::Success
+        Some(path) => {
+            std::fs::write(path, text).map_err(|e| Failure::write(path, e))?;
+            println!("wrote {}", path.display());
         }
+        None => print!("{text}"),
     }
+    Ok(Exit::Success)
 }

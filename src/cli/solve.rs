@@ -5,8 +5,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::validate::print_errors;
-use super::{Exit, MessageFormat};
+use super::{Exit, Failure};
 use crate::mission::{Mission, load_mission};
 use crate::pipeline::{Solved, solve_mission};
 use crate::report::CandidateReport;
@@ -30,24 +29,17 @@ struct TargetReport {
 
 /// Runs the viewpoint stage for every target (or one), each from the previous target's best
 /// candidate, as the mission would if every inspection reached it.
-pub fn run(spec: &Path, only: Option<&str>, json: bool) -> Exit {
-    let mission = match load_mission(spec) {
-        Ok(m) => m,
-        Err(errors) => {
-            print_errors(&errors, MessageFormat::Human);
-            return Exit::InvalidInput;
-        }
-    };
+pub fn run(spec: &Path, only: Option<&str>, json: bool) -> Result<Exit, Failure> {
+    let mission = load_mission(spec).map_err(Failure::spec)?;
     if let Some(id) = only
         && !mission.targets.iter().any(|t| t.id == id)
     {
         let ids: Vec<&str> = mission.targets.iter().map(|t| t.id.as_str()).collect();
-        eprintln!(
-            "cylrun: no target `{id}` in {} (targets: {})",
+        return Err(Failure::Input(format!(
+            "no target `{id}` in {} (targets: {})",
             spec.display(),
             ids.join(", ")
-        );
-        return Exit::InvalidInput;
+        )));
     }
     let mission = match only {
         Some(id) => Mission {
@@ -56,13 +48,7 @@ pub fn run(spec: &Path, only: Option<&str>, json: bool) -> Exit {
         },
         None => mission,
     };
-    let solutions = match solve_mission(&mission) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("cylrun: {e}");
-            return Exit::InvalidInput;
-        }
-    };
+    let solutions = solve_mission(&mission).map_err(|e| Failure::Input(e.to_string()))?;
     let mut all_feasible = true;
     let reports: Vec<TargetReport> = solutions
         .iter()
@@ -102,9 +88,9 @@ pub fn run(spec: &Path, only: Option<&str>, json: bool) -> Exit {
         }
     }
     if all_feasible {
-        Exit::Success
+        Ok(Exit::Success)
     } else {
-        Exit::TargetFailed
+        Ok(Exit::TargetFailed)
     }
 }
 

@@ -3,9 +3,9 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-use super::{Exit, MessageFormat};
-use crate::mission::{load_mission, load_platform};
+use super::{Exit, Failure, MessageFormat};
 use crate::dsl::{SpecError, render_github, render_human, render_json};
+use crate::mission::{load_mission, load_platform};
 
 /// What a YAML file declares itself to be.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,7 +51,7 @@ pub fn print_errors(errors: &[SpecError], format: MessageFormat) {
 }
 
 /// Checks every file; exit 2 when any has errors.
-pub fn run(files: &[PathBuf], format: MessageFormat) -> Exit {
+pub fn run(files: &[PathBuf], format: MessageFormat) -> Result<Exit, Failure> {
     let mut all = Vec::new();
     for path in files {
         match kind_of(path) {
@@ -78,9 +78,11 @@ pub fn run(files: &[PathBuf], format: MessageFormat) -> Exit {
         }
     }
     if all.is_empty() {
-        Exit::Success
+        Ok(Exit::Success)
     } else {
-        print_errors(&all, format);
-        Exit::InvalidInput
+        Err(Failure::Spec {
+            errors: all,
+            format,
+        })
     }
 }

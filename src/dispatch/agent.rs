@@ -6,12 +6,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use super::capture::{CaptureRequest, CaptureResult, CaptureStatus};
+use super::check::PlatformInfo;
 use super::check::check_plan;
+use super::driver::Driver;
 use super::messages::{
     ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, now_unix_s,
 };
-use super::check::PlatformInfo;
-use super::driver::Driver;
 
 /// One platform's agent logic.
 pub struct AgentCore {

@@ -155,50 +155,53 @@ impl ZenohExecutor {
     }
 }
 
-impl Executor for ZenohExecutor {
-    fn capture(&mut self, request: &CaptureRequest) -> Result<CaptureResult, DispatchFailure> {
+impl ZenohExecutor {
+    /// Sends `request` to `key` and waits up to `timeout` per attempt, retrying the same
+    /// request (the agent's idempotency makes that safe); `None` when no attempt was answered.
+    fn request<Request: serde::Serialize, Reply: serde::de::DeserializeOwned>(
+        &self,
+        key: &str,
+        request: &Request,
+        timeout: Duration,
+    ) -> Result<Option<Reply>, DispatchFailure> {
         if !self.alive.load(Ordering::SeqCst) {
             return Err(self.lost());
         }
         let body = serde_json::to_vec(request).map_err(|e| DispatchFailure {
             message: e.to_string(),
         })?;
-        let key = self.keys.capture();
         for _ in 0..=self.settings.retries {
-            if let Some(result) = self.attempt(&key, &body, self.settings.query_timeout)? {
-                return Ok(result);
+            if let Some(reply) = self.attempt(key, &body, timeout)? {
+                return Ok(Some(reply));
             }
         }
-        Err(DispatchFailure {
-            message: format!(
-                "no answer from `{key}` in {} attempts",
-                self.settings.retries + 1
-            ),
-        })
+        Ok(None)
+    }
+}
+
+impl Executor for ZenohExecutor {
+    fn capture(&mut self, request: &CaptureRequest) -> Result<CaptureResult, DispatchFailure> {
+        let key = self.keys.capture();
+        self.request(&key, request, self.settings.query_timeout)?
+            .ok_or_else(|| DispatchFailure {
+                message: format!(
+                    "no answer from `{key}` in {} attempts",
+                    self.settings.retries + 1
+                ),
+            })
     }
 
     fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
-        if !self.alive.load(Ordering::SeqCst) {
-            return Err(self.lost());
-        }
-        let body = serde_json::to_vec(plan).map_err(|e| DispatchFailure {
-            message: e.to_string(),
-        })?;
         let timeout = Duration::from_secs_f64(plan.duration_s()) + self.settings.query_timeout;
         let key = self.keys.execute();
-        for _ in 0..=self.settings.retries {
-            if let Some(result) = self.attempt(&key, &body, timeout)? {
-                return Ok(result);
-            }
-        }
-        Err(DispatchFailure {
-            message: format!(
-                "no answer from `{}` in {} attempts (timeout {:.1} s each; plan {})",
-                self.keys.execute(),
-                self.settings.retries + 1,
-                timeout.as_secs_f64(),
-                plan.plan_id
-            ),
-        })
+        self.request(&key, plan, timeout)?
+            .ok_or_else(|| DispatchFailure {
+                message: format!(
+                    "no answer from `{key}` in {} attempts (timeout {:.1} s each; plan {})",
+                    self.settings.retries + 1,
+                    timeout.as_secs_f64(),
+                    plan.plan_id
+                ),
+            })
     }
 }

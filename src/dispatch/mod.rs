@@ -26,6 +26,4 @@ pub use messages::{
 };
 pub use runner::{DispatchFailure, Executor};
 pub use serve::AgentServer;
-pub use transport::{
-    Endpoints, Keys, TransportError, free_loopback_port, open, session_config,
-};
+pub use transport::{Endpoints, Keys, TransportError, free_loopback_port, open, session_config};

@@ -53,9 +53,11 @@ impl AgentServer {
         prefix: &str,
     ) -> Result<Self, TransportError> {
         let keys = Keys::new(prefix, &core.info().name);
-        let declare = |key: String| move |e: zenoh::Error| TransportError::Declare {
-            key,
-            reason: e.to_string(),
+        let declare = |key: String| {
+            move |e: zenoh::Error| TransportError::Declare {
+                key,
+                reason: e.to_string(),
+            }
         };
         let publisher = Arc::new(
             session
@@ -64,16 +66,19 @@ impl AgentServer {
                 .map_err(declare(keys.joint_states()))?,
         );
         let handler_core = core.clone();
-        let execute = serve_json(&session, keys.execute(), move |request: Result<Plan, _>| {
-            match request {
-                Ok(plan) => handler_core.handle(&plan, &mut |state| {
-                    if let Ok(json) = serde_json::to_vec(&state) {
-                        let _ = publisher.put(json).wait();
-                    }
-                }),
-                Err(e) => malformed(format!("malformed plan: {e}")),
-            }
-        })?;
+        let execute =
+            serve_json(
+                &session,
+                keys.execute(),
+                move |request: Result<Plan, _>| match request {
+                    Ok(plan) => handler_core.handle(&plan, &mut |state| {
+                        if let Ok(json) = serde_json::to_vec(&state) {
+                            let _ = publisher.put(json).wait();
+                        }
+                    }),
+                    Err(e) => malformed(format!("malformed plan: {e}")),
+                },
+            )?;
         let capture_core = core.clone();
         let capture = serve_json(
             &session,

@@ -169,9 +169,11 @@ pub fn session_config(endpoints: &Endpoints) -> Result<Config, TransportError> {
 /// [`TransportError`], e.g. when an endpoint cannot be bound.
 pub fn open(endpoints: &Endpoints) -> Result<Session, TransportError> {
     let config = session_config(endpoints)?;
-    zenoh::open(config).wait().map_err(|e| TransportError::Open {
-        reason: e.to_string(),
-    })
+    zenoh::open(config)
+        .wait()
+        .map_err(|e| TransportError::Open {
+            reason: e.to_string(),
+        })
 }
 
 /// A free TCP port on loopback (bound and released; for the embedded agent).

@@ -8,6 +8,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::units::{Angle, Length};
+use crate::robot::Intrinsics;
 
 /// A rigid transform: a translation and a rotation given either as roll-pitch-yaw (URDF
 /// convention, fixed axes X then Y then Z) or as a unit quaternion. Neither means identity.
@@ -35,24 +36,6 @@ pub enum PostureRef {
     Joints(Vec<Angle>),
 }
 
-/// Pinhole intrinsics of the eye-in-hand colour camera (OpenCV convention).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct IntrinsicsSpec {
-    /// Image width in pixels.
-    pub width: u32,
-    /// Image height in pixels.
-    pub height: u32,
-    /// Focal length along x, in pixels.
-    pub fx: f64,
-    /// Focal length along y, in pixels.
-    pub fy: f64,
-    /// Principal point x, in pixels.
-    pub cx: f64,
-    /// Principal point y, in pixels.
-    pub cy: f64,
-}
-
 /// The robot arm: its URDF, the chain to search over, the camera on its tip, its postures.
 ///
 /// In a platform file this describes the arm as mounted; in a mission every field is optional
@@ -77,7 +60,7 @@ pub struct RobotSpec {
     pub tip_from_camera: Option<PoseSpec>,
     /// Camera intrinsics.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub camera: Option<IntrinsicsSpec>,
+    pub camera: Option<Intrinsics>,
     /// Named joint postures (joint values in chain order), e.g. `stowed`, `observe`.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub postures: BTreeMap<String, Vec<Angle>>,

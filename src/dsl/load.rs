@@ -281,14 +281,7 @@ fn schema_error(file: &SourceFile, schema: &Value, error: &ValidationError) -> V
             format!("cannot read {instance}"),
             expected,
         )],
-        ValidationErrorKind::Type { .. } => vec![SpecError::at(
-            ErrorKind::Schema,
-            file,
-            &pointer,
-            Anchor::Value,
-            error.to_string(),
-            expected,
-        )],
+        // A wrong type, and every other schema error: the validator's own message.
         _ => vec![SpecError::at(
             ErrorKind::Schema,
             file,

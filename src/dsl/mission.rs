@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 use super::common::{ObstacleSpec, PostureRef, RobotSpec};
 use super::platform::PlatformSpec;
 use super::settings::{BenchSpec, DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec};
-use crate::settings::PerceptionSettings;
 use super::units::{Angle, Length};
+use crate::settings::PerceptionSettings;
 
 /// A mission: inspect the bottom of one or more cylindrical cavities with an eye-in-hand camera.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]

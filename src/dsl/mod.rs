@@ -14,7 +14,7 @@ mod settings;
 mod source_map;
 mod units;
 
-pub use common::{GeometrySpec, IntrinsicsSpec, ObstacleSpec, PoseSpec, PostureRef, RobotSpec};
+pub use common::{GeometrySpec, ObstacleSpec, PoseSpec, PostureRef, RobotSpec};
 pub use diagnostic::{
     Anchor, ErrorKind, SourceFile, SpecError, render_github, render_human, render_json,
 };

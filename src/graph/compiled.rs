@@ -5,119 +5,14 @@ use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
 use nalgebra::Vector3;
-use serde::Serialize;
 
 use super::cost::Cost;
 use super::objective::Objective;
+use super::terms::{JointTerms, Terms, View};
 use crate::collision::CollisionWorld;
-use crate::observe::{Constraints, Target, gaze_error_of, optical_axis};
+use crate::observe::{Constraints, Target, gaze_error_of};
 use crate::robot::{Chain, Iso};
 use crate::settings::{HardWeights, QualityWeights};
-
-/// The values of every term at one state (all SI; a term a mission did not add is `None`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Terms {
-    /// e_axis, rad.
-    pub axis_error: f64,
-    /// e_lat, m.
-    pub lateral_error: f64,
-    /// d_axial, m.
-    pub axial_distance: f64,
-    /// e_gaze, rad.
-    pub gaze_error: f64,
-    /// E_bound (eq:bound_cost).
-    pub bound: f64,
-    /// E_motion.
-    pub motion: f64,
-    /// E_wrist.
-    pub wrist: f64,
-    /// E_limit (eq:limit_margin).
-    pub limit: f64,
-    /// Distance from the robot to the nearest scene obstacle, m (clearance term only).
-    pub clearance: Option<f64>,
-    /// Depth of the bottom centre along the optical axis, m (acuity term only).
-    pub bottom_depth: Option<f64>,
-}
-
-/// The per-joint terms of a state: E_bound, E_motion, E_wrist and E_limit.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct JointTerms {
-    /// E_bound (eq:bound_cost).
-    pub bound: f64,
-    /// E_motion.
-    pub motion: f64,
-    /// E_wrist.
-    pub wrist: f64,
-    /// E_limit (eq:limit_margin).
-    pub limit: f64,
-}
-
-impl std::ops::Add for JointTerms {
-    type Output = Self;
-    #[inline]
-    fn add(self, o: Self) -> Self {
-        Self {
-            bound: self.bound + o.bound,
-            motion: self.motion + o.motion,
-            wrist: self.wrist + o.wrist,
-            limit: self.limit + o.limit,
-        }
-    }
-}
-
-impl std::ops::Sub for JointTerms {
-    type Output = Self;
-    #[inline]
-    fn sub(self, o: Self) -> Self {
-        Self {
-            bound: self.bound - o.bound,
-            motion: self.motion - o.motion,
-            wrist: self.wrist - o.wrist,
-            limit: self.limit - o.limit,
-        }
-    }
-}
-
-/// The camera's centre, unit optical axis and image x axis in the base frame: what the
-/// observation terms (and a full-pose objective) need.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct View {
-    /// p_c.
-    pub position: Vector3<f64>,
-    /// z_c.
-    pub axis: Vector3<f64>,
-    /// x_c (image right).
-    pub right: Vector3<f64>,
-}
-
-impl View {
-    /// The view of a camera pose.
-    pub fn of(camera: &Iso) -> Self {
-        Self {
-            position: camera.translation.vector,
-            axis: optical_axis(camera),
-            right: camera.rotation.matrix().column(0).into_owned(),
-        }
-    }
-}
-
-impl Terms {
-    /// Terms of a state that could not be evaluated.
-    pub fn unknown() -> Self {
-        Self {
-            axis_error: f64::NAN,
-            lateral_error: f64::NAN,
-            axial_distance: f64::NAN,
-            gaze_error: f64::NAN,
-            bound: f64::NAN,
-            motion: f64::NAN,
-            wrist: f64::NAN,
-            limit: f64::NAN,
-            clearance: None,
-            bottom_depth: None,
-        }
-    }
-}
 
 /// A scene-clearance requirement at the goal state.
 #[derive(Clone)]
@@ -265,10 +160,60 @@ impl Graph {
         &self.q_ref
     }
 
+    /// The smallest normalized slack of the observation constraints at `terms` (see
+    /// [`Constraints::slacks`]): 1 at the centre of `C_obs`, 0 on its boundary. This is what
+    /// execution error eats into; joint limits stay hard boxes.
+    pub fn min_slack(&self, terms: &Terms) -> f64 {
+        let g = crate::observe::ObservationGeometry {
+            axis_error: terms.axis_error,
+            axial_distance: terms.axial_distance,
+            lateral_error: terms.lateral_error,
+        };
+        self.constraints
+            .slacks(&g)
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Joint limits and ranges, in chain order.
+    pub fn limits(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.lower, &self.upper, &self.range)
+    }
+
+    /// The wrist mask of E_wrist.
+    pub fn wrist_mask(&self) -> &[bool] {
+        &self.wrist
+    }
+
+    /// The gaze proxy point p_proxy.
+    pub fn proxy(&self) -> &Vector3<f64> {
+        &self.proxy
+    }
+
+    /// Joint ranges.
+    pub fn range(&self) -> &[f64] {
+        &self.range
+    }
+
+    /// The clearance term, if the mission added one.
+    pub fn clearance_term(&self) -> Option<&ClearanceTerm> {
+        self.clearance.as_ref()
+    }
+}
+
+impl Objective for Graph {
+    fn last_from_camera(&self) -> &Iso {
+        &self.last_from_camera
+    }
+
+    fn needs_frames(&self) -> bool {
+        self.clearance.is_some()
+    }
+
     /// The per-joint terms (E_bound, E_motion, E_wrist and E_limit contributions) of joint `i`
     /// at value `v`: a coordinate move changes only its own joint's share.
     #[inline]
-    fn joint_share(&self, i: usize, v: f64) -> JointTerms {
+    fn joint_terms(&self, i: usize, v: f64) -> JointTerms {
         let inv = self.inv_range[i];
         let below = pos(self.lower[i] - v) * inv;
         let above = pos(v - self.upper[i]) * inv;
@@ -286,7 +231,7 @@ impl Graph {
 
     /// Evaluation from the camera view and the summed per-joint terms.
     #[inline]
-    fn evaluate_view(
+    fn evaluate_parts(
         &self,
         view: &View,
         joints: JointTerms,
@@ -388,72 +333,6 @@ impl Graph {
             bottom_depth,
         };
         Some((Cost::new(hard, quality), terms))
-    }
-
-    /// The smallest normalized slack of the observation constraints at `terms` (see
-    /// [`Constraints::slacks`]): 1 at the centre of `C_obs`, 0 on its boundary. This is what
-    /// execution error eats into; joint limits stay hard boxes.
-    pub fn min_slack(&self, terms: &Terms) -> f64 {
-        let g = crate::observe::ObservationGeometry {
-            axis_error: terms.axis_error,
-            axial_distance: terms.axial_distance,
-            lateral_error: terms.lateral_error,
-        };
-        self.constraints
-            .slacks(&g)
-            .into_iter()
-            .fold(f64::INFINITY, f64::min)
-    }
-
-    /// Joint limits and ranges, in chain order.
-    pub fn limits(&self) -> (&[f64], &[f64], &[f64]) {
-        (&self.lower, &self.upper, &self.range)
-    }
-
-    /// The wrist mask of E_wrist.
-    pub fn wrist_mask(&self) -> &[bool] {
-        &self.wrist
-    }
-
-    /// The gaze proxy point p_proxy.
-    pub fn proxy(&self) -> &Vector3<f64> {
-        &self.proxy
-    }
-
-    /// Joint ranges.
-    pub fn range(&self) -> &[f64] {
-        &self.range
-    }
-
-    /// The clearance term, if the mission added one.
-    pub fn clearance_term(&self) -> Option<&ClearanceTerm> {
-        self.clearance.as_ref()
-    }
-}
-
-impl Objective for Graph {
-    fn last_from_camera(&self) -> &Iso {
-        &self.last_from_camera
-    }
-
-    fn needs_frames(&self) -> bool {
-        self.clearance.is_some()
-    }
-
-    #[inline]
-    fn joint_terms(&self, i: usize, v: f64) -> JointTerms {
-        self.joint_share(i, v)
-    }
-
-    #[inline]
-    fn evaluate_parts(
-        &self,
-        view: &View,
-        joints: JointTerms,
-        frames: Option<&[Iso]>,
-        incumbent: Option<&Cost>,
-    ) -> Option<(Cost, Terms)> {
-        self.evaluate_view(view, joints, frames, incumbent)
     }
 
     fn violated(&self, terms: &Terms) -> Vec<String> {

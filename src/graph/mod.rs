@@ -14,8 +14,10 @@ mod compiled;
 mod cost;
 mod objective;
 mod table;
+mod terms;
 
-pub use compiled::{ClearanceTerm, Graph, GraphInput, JointTerms, Terms, View, wrap};
+pub use compiled::{ClearanceTerm, Graph, GraphInput, wrap};
 pub use cost::Cost;
 pub use objective::Objective;
 pub use table::{Priority, TermValue};
+pub use terms::{JointTerms, Terms, View};

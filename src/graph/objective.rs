@@ -1,8 +1,8 @@
 //! What the multistart search minimizes: the constraint graph, or (for a baseline) any other
 //! objective evaluated from the camera view and per-joint terms, compared lexicographically.
 
-use super::compiled::{JointTerms, Terms, View};
 use super::cost::Cost;
+use super::terms::{JointTerms, Terms, View};
 use crate::robot::{Chain, FkCache, Iso};
 
 /// An objective over joint states.

@@ -3,7 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::compiled::{Graph, Terms};
+use super::compiled::Graph;
+use super::terms::Terms;
 
 /// Priority of a term: hard (0) before quality (1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]

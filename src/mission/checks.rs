@@ -2,9 +2,9 @@
 
 use nalgebra::{Quaternion, Rotation3, Translation3, UnitQuaternion};
 
+use crate::dsl::{Anchor, Angle, ErrorKind, PoseSpec, SourceFile, SpecError};
 use crate::robot::{Chain, Iso};
 use crate::settings::{ProblemKind, Problems};
-use crate::dsl::{Anchor, Angle, ErrorKind, PoseSpec, SourceFile, SpecError};
 
 /// Collects errors about one file.
 pub struct Checker<'a> {

@@ -7,16 +7,17 @@ use std::path::Path;
 use sha2::{Digest, Sha256};
 
 use super::checks::Checker;
-use super::settings::{check_zenoh_config, compile_settings};
-use super::targets::{compile_targets, constraints};
 use super::platform::{compile_platform, obstacles, resolve_platform_file};
 use super::robot::{CompiledRobot, Layer, resolve_posture};
+use super::settings::{check_zenoh_config, compile_settings};
+use super::targets::{compile_targets, constraints};
 use super::types::Mission;
+use crate::dsl::{
+    Anchor, ErrorKind, Loaded, MissionSpec, PlatformRef, SourceFile, SpecError, load_mission_spec,
+    load_platform_spec,
+};
 use crate::observe::Constraints;
 use crate::robot::Chain;
-use crate::dsl::{
-    Anchor, ErrorKind, Loaded, MissionSpec, SourceFile, PlatformRef, SpecError, load_mission_spec, load_platform_spec,
-};
 
 /// Loads, compiles and checks a mission.
 ///

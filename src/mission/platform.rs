@@ -5,12 +5,12 @@ use std::path::{Path, PathBuf};
 
 use super::checks::Checker;
 use super::robot::{CompiledRobot, Layer, compile_robot, relative_to};
-use crate::platform::{Geometry, MotionLimits, Obstacle, Platform};
-use crate::robot::Iso;
 use crate::dsl::{
     ErrorKind, GeometrySpec, Loaded, ObstacleSpec, PlatformSpec, RobotSpec, SourceFile, SpecError,
     load_platform_spec,
 };
+use crate::platform::{Geometry, MotionLimits, Obstacle, Platform};
+use crate::robot::Iso;
 
 /// Default joint acceleration limit when a platform gives none, rad/s².
 const DEFAULT_ACCELERATION: f64 = 2.0;

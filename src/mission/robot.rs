@@ -5,8 +5,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use super::checks::Checker;
-use crate::robot::{Intrinsics, RobotModel, UrdfError, load_chain};
 use crate::dsl::{ErrorKind, PostureRef, RobotSpec, SourceFile, SpecError};
+use crate::robot::{Intrinsics, RobotModel, UrdfError, load_chain};
 
 /// A value with the file and node it came from.
 pub struct Sourced<'a, T> {
@@ -171,29 +171,8 @@ pub fn compile_robot(
                 file: c.file,
                 errors,
             };
-            let i = c.value;
-            check.positive(
-                &format!("{}/width", c.pointer),
-                f64::from(i.width),
-                "image width",
-            );
-            check.positive(
-                &format!("{}/height", c.pointer),
-                f64::from(i.height),
-                "image height",
-            );
-            check.positive(&format!("{}/fx", c.pointer), i.fx, "fx");
-            check.positive(&format!("{}/fy", c.pointer), i.fy, "fy");
-            check.finite(&format!("{}/cx", c.pointer), i.cx, "cx");
-            check.finite(&format!("{}/cy", c.pointer), i.cy, "cy");
-            Intrinsics {
-                width: i.width,
-                height: i.height,
-                fx: i.fx,
-                fy: i.fy,
-                cx: i.cx,
-                cy: i.cy,
-            }
+            check.problems(&c.pointer, c.value.validate());
+            *c.value
         }
         None => Intrinsics::default(),
     };

@@ -9,9 +9,7 @@ use nalgebra::{Point3, Unit, Vector3};
 use super::checks::Checker;
 use super::robot::{CompiledRobot, Postures, relative_to, resolve_posture};
 use super::types::{Cavity, TargetSource, TargetTask};
-use crate::dsl::{
-    ErrorKind, FrameKind, MissionSpec, ObservationSpec, PoseSourceSpec, SourceSpec,
-};
+use crate::dsl::{ErrorKind, FrameKind, MissionSpec, ObservationSpec, PoseSourceSpec, SourceSpec};
 use crate::observe::{Constraints, camera_fk};
 use crate::robot::Iso;
 
@@ -121,26 +119,20 @@ pub(super) fn compile_targets(
                     _ => None,
                 }
             }
-            SourceSpec::Capture(c) => posture(
-                check,
-                &c.posture,
-                &format!("{at}/source/capture/posture"),
-            )
-            .map(|q| TargetSource::Capture {
-                posture: c.posture.clone(),
-                q,
-                second_look: c.second_look,
-            }),
+            SourceSpec::Capture(c) => {
+                posture(check, &c.posture, &format!("{at}/source/capture/posture")).map(|q| {
+                    TargetSource::Capture {
+                        posture: c.posture.clone(),
+                        q,
+                        second_look: c.second_look,
+                    }
+                })
+            }
         };
-        let truth = target.truth.as_ref().and_then(|t| {
-            pose_source(
-                check,
-                &format!("{at}/truth"),
-                t,
-                robot,
-                world_from_base,
-            )
-        });
+        let truth = target
+            .truth
+            .as_ref()
+            .and_then(|t| pose_source(check, &format!("{at}/truth"), t, robot, world_from_base));
         if let (Some(cavity), Some(source)) = (cavity, source) {
             targets.push(TargetTask {
                 id: target.id.clone(),
@@ -356,4 +348,3 @@ fn pose_source(
         Unit::new_normalize(frame_from.rotation * axis.into_inner()),
     ))
 }
-

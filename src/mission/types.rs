@@ -4,10 +4,10 @@ use std::path::PathBuf;
 
 use nalgebra::{Unit, Vector3};
 
+use crate::dsl::SourceFile;
 use crate::observe::{Constraints, Target};
 use crate::platform::Platform;
 use crate::robot::RobotModel;
-use crate::dsl::SourceFile;
 use crate::settings::{
     BenchSettings, DispatchSettings, ExecutionSettings, PerceptionSettings, PlannerSettings,
     RefineSettings, SearchSettings, Weights,

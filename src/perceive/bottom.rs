@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::ellipse::Ellipse;
-use super::rim::refine_mask;
+use super::mask::refine_mask;
 use crate::robot::Intrinsics;
 use crate::settings::PerceptionSettings;
 

@@ -4,7 +4,8 @@
 use image::{Rgb, RgbImage};
 use imageproc::drawing::{draw_cross_mut, draw_line_segment_mut};
 
-use super::rim::{Rim, refine_mask, rim_band};
+use super::mask::{refine_mask, rim_band};
+use super::rim::Rim;
 use super::{Estimate, Inputs};
 use crate::settings::PerceptionSettings;
 

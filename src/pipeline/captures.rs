@@ -5,7 +5,9 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::dispatch::{CaptureRequest, CaptureResult, CaptureStatus, ExecutionStatus, PROTOCOL_VERSION};
+use crate::dispatch::{
+    CaptureRequest, CaptureResult, CaptureStatus, ExecutionStatus, PROTOCOL_VERSION,
+};
 use crate::mission::TargetSource;
 
 use super::run::{Event, Runner};

@@ -11,8 +11,8 @@ use crate::dispatch::{Executor, PlatformInfo, now_unix_s};
 use crate::mission::Mission;
 use crate::platform::Obstacle;
 use crate::report::{
-    Outcome, PoseReport, REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SpecRef,
-    Summary, WriteError, summarize, write_report,
+    Outcome, PoseReport, REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SpecRef, Summary,
+    WriteError, summarize, write_report,
 };
 use crate::settings::PlannerSettings;
 

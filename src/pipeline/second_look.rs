@@ -66,7 +66,14 @@ impl Runner<'_> {
                     dir: &dir,
                     write: self.out.is_some(),
                 };
-                from_capture(self.mission, task, &capture, "first view", folder, Some(first))
+                from_capture(
+                    self.mission,
+                    task,
+                    &capture,
+                    "first view",
+                    folder,
+                    Some(first),
+                )
             }
             Err(why) => Resolved::failed(why),
         };
@@ -107,8 +114,8 @@ impl Runner<'_> {
         let oblique = |r: Option<&PerceptionRecord>| {
             r.and_then(PerceptionRecord::obliquity_rad).unwrap_or(0.0)
         };
-        record.axis_from_first_estimate =
-            record.perception.bottom.is_none() && oblique(survey) > oblique(Some(&record.perception));
+        record.axis_from_first_estimate = record.perception.bottom.is_none()
+            && oblique(survey) > oblique(Some(&record.perception));
         let closer = if record.axis_from_first_estimate {
             task.target_at(closer.opening, first.axis)
         } else {

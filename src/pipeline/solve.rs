@@ -3,13 +3,13 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::world::{mission_scene, mission_world};
 use crate::collision::{CollisionWorld, MatrixError};
 use crate::graph::Graph;
 use crate::mission::{Mission, TargetTask};
 use crate::observe::Target;
 use crate::refine::{Refined, Refinement, refine_all};
 use crate::report::CandidateReport;
-use super::world::{mission_scene, mission_world};
 use crate::search::{Candidate, SearchOutcome, SearchSettings, SearchStats, search};
 
 /// What the viewpoint stage produced for one target.

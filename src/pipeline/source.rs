@@ -91,13 +91,8 @@ fn perceive_at(
         shot.joints,
         &mission.robot.tip_from_camera,
     );
-    let mut record = PerceptionRecord::new(
-        shot.source,
-        shot.posture,
-        shot.joints,
-        &camera,
-        shot.images,
-    );
+    let mut record =
+        PerceptionRecord::new(shot.source, shot.posture, shot.joints, &camera, shot.images);
     let d = 2.0 * task.cavity.inner_radius;
     let ratio = task.cavity.outer_radius / task.cavity.inner_radius;
     let s = &mission.perception;
@@ -201,16 +196,17 @@ pub fn from_capture(
         format!("{}_rim.png", task.id),
     ];
     let paths = names.clone().map(|n| dir.join(n).display().to_string());
-    let inputs = decoded
-        .map_err(|e| Failure::Input(e.to_string()))
-        .and_then(|(rgb, body, opening)| {
-            if folder.write {
-                save_images(dir, &names, &rgb, &body, &opening);
-            }
-            let inputs = Inputs { rgb, body, opening };
-            inputs.check()?;
-            Ok(inputs)
-        });
+    let inputs =
+        decoded
+            .map_err(|e| Failure::Input(e.to_string()))
+            .and_then(|(rgb, body, opening)| {
+                if folder.write {
+                    save_images(dir, &names, &rgb, &body, &opening);
+                }
+                let inputs = Inputs { rgb, body, opening };
+                inputs.check()?;
+                Ok(inputs)
+            });
     let shot = Shot {
         joints: &capture.joints_rad,
         source: "capture",
@@ -220,7 +216,13 @@ pub fn from_capture(
     perceive_at(mission, task, inputs, prior, shot)
 }
 
-fn save_images(dir: &Path, names: &[String; 3], rgb: &RgbImage, body: &GrayImage, opening: &GrayImage) {
+fn save_images(
+    dir: &Path,
+    names: &[String; 3],
+    rgb: &RgbImage,
+    body: &GrayImage,
+    opening: &GrayImage,
+) {
     let _ = std::fs::create_dir_all(dir);
     for (image, name) in [
         (image::DynamicImage::ImageRgb8(rgb.clone()), &names[0]),

@@ -87,14 +87,16 @@ impl Runner<'_> {
             Err(failure) => VisitEnd::DispatchFailed {
                 reason: failure.message,
             },
-            Ok(motion) if motion.status != ExecutionStatus::Succeeded => VisitEnd::ExecutionFailed {
-                reason: format!(
-                    "platform answered {:?}: {}",
-                    motion.status,
-                    motion.message.clone().unwrap_or_default()
-                ),
-                motion,
-            },
+            Ok(motion) if motion.status != ExecutionStatus::Succeeded => {
+                VisitEnd::ExecutionFailed {
+                    reason: format!(
+                        "platform answered {:?}: {}",
+                        motion.status,
+                        motion.message.clone().unwrap_or_default()
+                    ),
+                    motion,
+                }
+            }
             Ok(motion) => VisitEnd::Executed(motion),
         };
         visit

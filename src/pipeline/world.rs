@@ -35,10 +35,7 @@ pub fn mission_scene(mission: &Mission) -> Vec<Obstacle> {
 ///
 /// # Errors
 /// [`MatrixError`] when the robot's self-collision matrix cannot be read.
-pub fn mission_world(
-    mission: &Mission,
-    scene: &[Obstacle],
-) -> Result<CollisionWorld, MatrixError> {
+pub fn mission_world(mission: &Mission, scene: &[Obstacle]) -> Result<CollisionWorld, MatrixError> {
     let matrix = match &mission.robot.self_collision {
         Some(path) => SelfCollisionMatrix::load(path)?,
         None => SelfCollisionMatrix::default(),

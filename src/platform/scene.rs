@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::robot::Iso;
 
-/// An obstacle's shape (DESIGN.md's report contract: `box` with full `size_m`, `cylinder` and
+/// An obstacle's shape (the README's report contract, "The report": `box` with full `size_m`, `cylinder` and
 /// `capsule` with `radius_m` and `length_m` along local z, `sphere`, `tube` = hollow cylinder
 /// closed at the far end with its opening at the local origin and its axis along local +z).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]

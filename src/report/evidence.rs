@@ -77,9 +77,9 @@ impl VisitEnd {
     pub fn motion(&self) -> Option<&MotionReport> {
         match self {
             Self::ExecutionFailed { motion, .. } | Self::Executed(motion) => Some(motion),
-            Self::NoFeasibleView { .. } | Self::PlanningFailed { .. } | Self::DispatchFailed { .. } => {
-                None
-            }
+            Self::NoFeasibleView { .. }
+            | Self::PlanningFailed { .. }
+            | Self::DispatchFailed { .. } => None,
         }
     }
 }

@@ -8,6 +8,7 @@ mod evidence;
 mod html;
 mod perception;
 mod planning;
+mod pose;
 mod summary;
 mod svg;
 mod types;
@@ -19,10 +20,11 @@ pub use evidence::{TargetEvidence, Verified, Visit, VisitEnd};
 pub use html::render_html;
 pub use perception::PerceptionRecord;
 pub use planning::{PlanStatus, PlanningRecord};
+pub use pose::PoseReport;
 pub use summary::summary_table;
 pub use types::{
-    CandidateEntry, CavityReport, LookDecision, MotionReport, Outcome, PoseReport,
-    REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SecondLook, SpecRef, StageTimings,
-    Summary, TargetBase, TargetReport,
+    CandidateEntry, CavityReport, LookDecision, MotionReport, Outcome, REPORT_SCHEMA_VERSION,
+    Report, RobotReport, SceneObject, SecondLook, SpecRef, StageTimings, Summary, TargetBase,
+    TargetReport,
 };
 pub use write::{WriteError, write_atomic, write_report};

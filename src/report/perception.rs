@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use super::types::PoseReport;
+use super::pose::PoseReport;
 use crate::perceive::{BottomFit, Estimate, Failure};
 
 /// What perception made of one target: evidence for the report.

@@ -5,9 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::plan::{PlanFailure, PlannedPath};
 
 /// How planning to one candidate ended (serialized as the strings of the report contract).
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum PlanStatus {
     /// A collision-free timed path was found.

@@ -2,8 +2,8 @@
 
 use std::fmt::Write;
 
-use super::types::{LookDecision, Report};
 use super::perception::PerceptionRecord;
+use super::types::{LookDecision, Report};
 
 /// The table: one line per target, then the totals.
 pub fn summary_table(report: &Report) -> String {

@@ -3,8 +3,12 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-/// Pinhole intrinsics of the colour stream.
+use crate::settings::Problems;
+
+/// Pinhole intrinsics of the colour stream (a platform's or a mission's `camera:`, a
+/// `--camera` file, the report's `robot.camera`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Intrinsics {
     /// Image width, px.
     pub width: u32,
@@ -18,6 +22,21 @@ pub struct Intrinsics {
     pub cx: f64,
     /// Principal point y, px.
     pub cy: f64,
+}
+
+impl Intrinsics {
+    /// Every value that cannot work: a zero size, a focal length that is not positive, a
+    /// principal point that is not finite.
+    pub fn validate(&self) -> Problems {
+        let mut p = Problems::default();
+        p.positive("width", f64::from(self.width), "image width");
+        p.positive("height", f64::from(self.height), "image height");
+        p.positive("fx", self.fx, "fx");
+        p.positive("fy", self.fy, "fy");
+        p.finite("cx", self.cx, "cx");
+        p.finite("cy", self.cy, "cy");
+        p
+    }
 }
 
 impl Default for Intrinsics {

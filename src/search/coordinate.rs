@@ -6,6 +6,7 @@
 
 use super::SearchSettings;
 use super::sweep::CameraSweep;
+use super::trial::Trial;
 use crate::graph::{Cost, Objective, Terms};
 use crate::robot::{Chain, FkCache};
 
@@ -22,30 +23,6 @@ pub struct SeedRun {
     pub updates: u32,
     /// Cost evaluations made.
     pub evaluations: u32,
-}
-
-/// How a seed evaluates single-joint trials: the camera-only sweep (fast) or full FK frames
-/// (when a term needs every link, e.g. scene clearance).
-pub trait Trial {
-    /// Current joint values (during a trial: with the trial value).
-    fn q(&self) -> &[f64];
-    /// Called before each sweep over the joints.
-    fn begin_sweep<O: Objective>(&mut self, objective: &O);
-    /// Evaluates joint `i` at `value = q_i ± step`; `None` when it cannot beat `incumbent`.
-    fn evaluate<O: Objective>(
-        &mut self,
-        objective: &O,
-        i: usize,
-        value: f64,
-        step: f64,
-        incumbent: &Cost,
-    ) -> Option<(Cost, Terms)>;
-    /// Keeps the last trial.
-    fn accept(&mut self);
-    /// Undoes the last trial.
-    fn reject(&mut self);
-    /// Called after joint `i` of a sweep is done.
-    fn end_joint(&mut self, i: usize);
 }
 
 /// Full FK frames per trial.

@@ -10,7 +10,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use super::coordinate::Trial;
+use super::trial::Trial;
 use crate::graph::{Cost, JointTerms, Objective, Terms, View};
 use crate::robot::{Chain, Iso, Joint};
 

@@ -121,11 +121,7 @@ impl BenchSettings {
             );
         }
         p.positive("cavity/length", c.length, "the cavity length");
-        p.positive(
-            "view_samples",
-            f64::from(self.view_samples),
-            "view_samples",
-        );
+        p.positive("view_samples", f64::from(self.view_samples), "view_samples");
         p.positive(
             "ik_time_budget_s",
             self.ik_time_budget_s,

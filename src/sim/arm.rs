@@ -8,8 +8,8 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::render::RenderScene;
 use crate::dispatch::{
-    Capture, CaptureError, Driver, ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlatformInfo,
-    TrackingStats, now_unix_s,
+    Capture, CaptureError, Driver, ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION,
+    Plan, PlatformInfo, TrackingStats, now_unix_s,
 };
 use crate::robot::{Chain, Intrinsics, Iso};
 use crate::settings::ExecutionSettings;
@@ -25,8 +25,6 @@ pub struct SimCamera {
     /// Intrinsics.
     pub intrinsics: Intrinsics,
 }
-
-
 
 /// A simulated arm.
 pub struct SimulatedArm {
@@ -150,10 +148,7 @@ impl Driver for SimulatedArm {
 
 impl SimulatedArm {
     fn render(&mut self) -> Result<Capture, CaptureError> {
-        let camera = self
-            .camera
-            .as_ref()
-            .ok_or(CaptureError::NoScene)?;
+        let camera = self.camera.as_ref().ok_or(CaptureError::NoScene)?;
         let pose = crate::observe::camera_fk(&camera.chain, &self.state, &camera.tip_from_camera);
         let mut scene = camera.scene.clone();
         scene.seed = scene.seed.wrapping_add(self.captures);

@@ -3,9 +3,9 @@
 
 use nalgebra::Vector3;
 
+use super::render::{RenderBox, RenderScene, RenderTube};
 use super::{SimCamera, SimulatedArm};
 use crate::dispatch::PlatformInfo;
-use super::render::{RenderBox, RenderScene, RenderTube};
 use crate::mission::Mission;
 use crate::platform::Geometry;
 

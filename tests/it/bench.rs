@@ -7,7 +7,7 @@ use cylrun::observe::{Target, camera_fk};
 use cylrun::verify::verify;
 use nalgebra::{Point3, Unit, Vector3};
 
-use super::common::{at, cylrun, stderr, stdout};
+use super::common::{at, cylrun, scratch, stderr, stdout};
 
 fn bench_mission(configurations: u32) -> Mission {
     let mut m = load_mission(&at("specs/bench_paper.yaml")).unwrap_or_else(|e| panic!("{e:?}"));
@@ -125,7 +125,7 @@ fn the_same_spec_gives_the_same_table_on_one_and_two_threads() {
 
 #[test]
 fn a_targets_file_drives_the_cli_and_all_four_outputs_are_written() {
-    let dir = std::env::temp_dir().join(format!("cylrun-bench-{}", std::process::id()));
+    let dir = scratch("bench-targets");
     let out = cylrun(&[
         "bench",
         "specs/bench_paper.yaml",

@@ -13,6 +13,15 @@ pub fn at(rel: &str) -> PathBuf {
     root().join(rel)
 }
 
+/// A fresh, empty scratch folder for one test (`cylrun-<name>-<pid>` in the system's temp
+/// folder; a leftover from an earlier run is removed first).
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cylrun-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
 /// Runs the real `cylrun` binary in the repository root, colours off.
 pub fn cylrun(args: &[&str]) -> Output {
     cylrun_in(&root(), args)

@@ -2,7 +2,7 @@
 //! meets. Every wait is bounded.
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::sync::mpsc;
@@ -19,7 +19,7 @@ use cylrun::report::{Outcome, Report};
 use cylrun::settings::ExecutionSettings;
 use cylrun::sim::SimulatedArm;
 
-use super::common::{assert_exit, at, root, stderr, stdout};
+use super::common::{assert_exit, at, root, scratch, stderr, stdout};
 
 /// A `cylrun agent` child process, killed on drop.
 struct AgentProcess {
@@ -85,12 +85,6 @@ fn run_bounded(args: &[&str], limit: Duration) -> std::process::Output {
         std::thread::sleep(Duration::from_millis(20));
     }
     child.wait_with_output().expect("output")
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cylrun-dispatch-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
 }
 
 fn read_report(dir: &Path) -> Option<Report> {
@@ -187,7 +181,7 @@ fn a_perceived_mission_runs_against_a_separate_agent_process() {
         "--camera-scene",
         "specs/astm_bottom.yaml",
     ]);
-    let dir = temp("remote");
+    let dir = scratch("dispatch-remote");
     let out = run_bounded(
         &[
             "specs/astm_bottom.yaml",
@@ -238,7 +232,7 @@ fn an_agent_killed_mid_mission_fails_the_dispatch_and_keeps_the_report() {
         "--camera-scene",
         "specs/astm_bottom.yaml",
     ]);
-    let dir = temp("killed");
+    let dir = scratch("dispatch-killed");
     let spec = "specs/astm_bottom.yaml".to_owned();
     let out_dir = dir.display().to_string();
     let endpoint = agent.endpoint.clone();
@@ -396,7 +390,7 @@ fn authentication_and_access_control_come_from_the_zenoh_configuration() {
         "--zenoh-config",
         "robots/zenoh/agent.json5",
     ]);
-    let dir = temp("auth");
+    let dir = scratch("dispatch-auth");
     let d = dir.display().to_string();
     let runner = run_bounded(
         &[
@@ -435,7 +429,7 @@ fn authentication_and_access_control_come_from_the_zenoh_configuration() {
         Some(Outcome::DispatchFailed)
     );
     // Wrong credentials: the session is refused, so no agent is seen.
-    let wrong = temp("wrong-creds").with_extension("json5");
+    let wrong = scratch("dispatch-wrong-creds").with_extension("json5");
     std::fs::write(
         &wrong,
         r#"{ mode: "peer", scouting: { multicast: { enabled: false }, gossip: { enabled: false } },

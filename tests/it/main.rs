@@ -1,5 +1,6 @@
 //! Integration tests: one binary (every test binary that links Zenoh is large and slow to link).
 
+mod architecture;
 mod bench;
 mod common;
 mod dispatch;

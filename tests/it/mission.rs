@@ -19,13 +19,7 @@ use cylrun::robot::{Iso, load_chain};
 use cylrun::sim::SimulatedArm;
 use nalgebra::{Point3, Unit, Vector3};
 
-use super::common::{at, cylrun, read_report, run_spec, stdout};
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cylrun-it-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use super::common::{at, cylrun, read_report, run_spec, scratch, stdout};
 
 fn mission(spec: &str) -> Mission {
     load_mission(&at(spec)).unwrap_or_else(|e| panic!("{spec}: {e:?}"))
@@ -48,7 +42,7 @@ fn run_in_process(m: &Mission, executor: &mut dyn Executor, dir: &Path) -> Repor
 
 #[test]
 fn the_main_job_completes_all_five_pipes_and_writes_both_reports() {
-    let dir = temp("astm");
+    let dir = scratch("it-astm");
     let (out, report) = run_spec("specs/astm_bottom.yaml", &dir);
     assert!(report.complete);
     assert_eq!(report.targets.len(), 5);
@@ -70,7 +64,7 @@ fn the_main_job_completes_all_five_pipes_and_writes_both_reports() {
 
 #[test]
 fn the_a2_mission_completes_too() {
-    let dir = temp("a2");
+    let dir = scratch("it-a2");
     let out = cylrun(&[
         "specs/astm_bottom_a2.yaml",
         "--out",
@@ -82,7 +76,7 @@ fn the_a2_mission_completes_too() {
 
 #[test]
 fn the_report_validates_against_its_schema() {
-    let dir = temp("schema");
+    let dir = scratch("it-schema");
     let out = cylrun(&[
         "specs/astm_bottom.yaml",
         "--out",
@@ -106,7 +100,7 @@ fn the_report_validates_against_its_schema() {
 
 #[test]
 fn verification_is_recomputed_from_the_report_alone() {
-    let dir = temp("recompute");
+    let dir = scratch("it-recompute");
     let out = cylrun(&[
         "specs/astm_bottom.yaml",
         "--out",
@@ -161,7 +155,7 @@ fn the_same_spec_gives_the_same_report() {
         scrub(&mut value);
         value
     };
-    let (a, b) = (temp("same-a"), temp("same-b"));
+    let (a, b) = (scratch("it-same-a"), scratch("it-same-b"));
     for dir in [&a, &b] {
         let out = cylrun(&[
             "specs/astm_bottom.yaml",
@@ -193,7 +187,7 @@ fn scrub(value: &mut serde_json::Value) {
 
 #[test]
 fn a_target_behind_a_wall_is_a_planning_failure_and_the_other_is_still_reported() {
-    let dir = temp("wall");
+    let dir = scratch("it-wall");
     let out = cylrun(&[
         "tests/fixtures/missions/blocked_wall.yaml",
         "--out",
@@ -241,7 +235,7 @@ fn a_best_candidate_in_collision_falls_through_to_the_next() {
         base_from_shape: Iso::translation(fingers.x, fingers.y, fingers.z),
         geometry: Geometry::Sphere { radius_m: 0.01 },
     });
-    let dir = temp("fallthrough");
+    let dir = scratch("it-fallthrough");
     let mut executor = agent(&m);
     let report = run_in_process(&m, &mut executor, &dir);
     let t = &report.targets[0];
@@ -332,7 +326,7 @@ fn planned_paths_are_collision_free_at_ten_times_finer_resolution() {
     recheck(&m, &blocked, &path.waypoints);
     recheck(&m, &blocked, &samples);
     // And the trajectories the main job executed.
-    let dir = temp("recheck");
+    let dir = scratch("it-recheck");
     let out = cylrun(&[
         "specs/astm_bottom_given.yaml",
         "--out",
@@ -418,7 +412,7 @@ impl Executor for Flaky {
 #[test]
 fn a_dispatch_failure_at_one_target_keeps_every_other_target() {
     let m = mission("specs/astm_bottom.yaml");
-    let dir = temp("flaky");
+    let dir = scratch("it-flaky");
     let mut flaky = Flaky {
         agent: agent(&m),
         fail_for: "pipe_2",

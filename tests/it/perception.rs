@@ -1,7 +1,7 @@
 //! The RGB front end (§III-C) on rendered views, its CLI on files, its failures, and the
 //! perception benchmark's determinism.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use cylrun::bench::perception::{
     Degradation, Method, Record, degrade, evaluate, run_perception_bench, views,
@@ -12,14 +12,7 @@ use cylrun::robot::Intrinsics;
 use cylrun::settings::PerceptionSettings;
 use image::{GrayImage, Luma, Rgb, RgbImage};
 
-use super::common::{at, cylrun, run_spec, stderr, stdout};
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cylrun-perception-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
+use super::common::{at, cylrun, run_spec, scratch, stderr, stdout};
 
 fn median(mut values: Vec<f64>) -> f64 {
     values.sort_by(f64::total_cmp);
@@ -185,7 +178,7 @@ fn run(args: &[String]) -> std::process::Output {
 
 #[test]
 fn perceive_on_rendered_files_finds_the_opening_and_writes_overlays() {
-    let debug = temp("debug");
+    let debug = scratch("perception-debug");
     let mut args = perceive_args(FIXTURE, "image.png", "body_mask.png", "rim_mask.png");
     args.extend(["--outer-diameter".into(), "60mm".into(), "--json".into()]);
     args.extend(["--debug".into(), debug.display().to_string()]);
@@ -264,7 +257,7 @@ fn degenerate_inputs_are_clear_errors() {
         ("mismatch", full, (320, 240), |_, _| false, "320×240"),
     ];
     for (name, size, mask_size, opening, expected) in cases {
-        let dir = temp(name);
+        let dir = scratch(&format!("perception-{name}"));
         write_inputs(&dir, size, mask_size, opening);
         let (code, text) = failure_of(&dir);
         assert_ne!(code, Some(0), "{name}: {text}");
@@ -275,7 +268,7 @@ fn degenerate_inputs_are_clear_errors() {
         );
     }
 
-    let dir = temp("not_png");
+    let dir = scratch("perception-not_png");
     write_inputs(&dir, full, full, |x, y| {
         (x as i64 - 320).pow(2) + (y as i64 - 240).pow(2) < 900
     });
@@ -284,7 +277,7 @@ fn degenerate_inputs_are_clear_errors() {
     assert_eq!(code, Some(2), "{text}");
     assert!(text.contains("image.png"), "{text}");
 
-    let missing = temp("missing");
+    let missing = scratch("perception-missing");
     let (code, text) = failure_of(&missing);
     assert_eq!(code, Some(2), "{text}");
     assert!(text.contains("image.png"), "{text}");
@@ -294,7 +287,7 @@ fn degenerate_inputs_are_clear_errors() {
 fn a_mission_perceives_its_target_from_files_and_verifies_against_the_truth() {
     let (_, report) = run_spec(
         "tests/fixtures/missions/from_files.yaml",
-        &temp("from_files"),
+        &scratch("perception-from_files"),
     );
     let t = &report.targets[0];
     assert_eq!(t.outcome, Outcome::Success);

@@ -5,7 +5,7 @@ use cylrun::mission::{Mission, load_mission};
 use cylrun::observe::{Target, camera_fk, observation_geometry};
 use cylrun::pipeline::{Solved, solve_target};
 use cylrun::refine::{RefineSettings, refine};
-use cylrun::search::{SearchOutcome, search};
+use cylrun::search::{Candidate, SearchOutcome, search};
 use cylrun::settings::RefineMode;
 use nalgebra::{Unit, Vector3};
 
@@ -23,21 +23,22 @@ fn start(m: &Mission) -> Vec<f64> {
     m.survey.clone().unwrap_or_else(|| m.start.clone())
 }
 
+/// The mission's search on `graph` from `q0`, which must reach the observation region.
+fn feasible(m: &Mission, graph: &Graph, q0: &[f64], what: &str) -> Vec<Candidate> {
+    let result = search(graph, &m.robot.chain, &[q0.to_vec()], &m.search);
+    let SearchOutcome::Feasible(candidates) = result.outcome else {
+        panic!("{what} should be reachable");
+    };
+    candidates
+}
+
 #[test]
 fn a_reachable_target_yields_candidates_inside_the_observation_region() {
     let m = mission("specs/astm_bottom_given.yaml");
     let q0 = start(&m);
     for (i, task) in m.targets.iter().enumerate() {
         let graph = graph_for(&m, i, task.known_target().expect("pose"), &q0);
-        let result = search(
-            &graph,
-            &m.robot.chain,
-            std::slice::from_ref(&q0),
-            &m.search,
-        );
-        let SearchOutcome::Feasible(candidates) = result.outcome else {
-            panic!("{} should be reachable", task.id);
-        };
+        let candidates = feasible(&m, &graph, &q0, &task.id);
         assert!(!candidates.is_empty() && candidates.len() <= 16);
         for c in &candidates {
             // Recompute from FK with the observation model itself, not the search's numbers.
@@ -67,12 +68,7 @@ fn an_unreachable_target_is_a_no_feasible_view_outcome_with_violated_terms() {
         outer_radius: 0.03,
     };
     let graph = graph_for(&m, 0, far, &q0);
-    let result = search(
-        &graph,
-        &m.robot.chain,
-        std::slice::from_ref(&q0),
-        &m.search,
-    );
+    let result = search(&graph, &m.robot.chain, std::slice::from_ref(&q0), &m.search);
     match result.outcome {
         SearchOutcome::NoFeasibleView { best, violated } => {
             assert!(best.cost.hard > 0.0);
@@ -116,16 +112,7 @@ fn refinement_never_worsens_the_lexicographic_cost() {
         };
         for (i, task) in m.targets.iter().enumerate() {
             let graph = graph_for(&m, i, task.known_target().expect("pose"), &q0);
-            let SearchOutcome::Feasible(candidates) = search(
-                &graph,
-                &m.robot.chain,
-                std::slice::from_ref(&q0),
-                &m.search,
-            )
-            .outcome
-            else {
-                panic!("{} feasible", task.id);
-            };
+            let candidates = feasible(&m, &graph, &q0, &task.id);
             for c in candidates.iter().take(4) {
                 let r = refine(&graph, &m.robot.chain, c, &settings);
                 let rec = r.refinement.expect("refined");
@@ -153,16 +140,7 @@ fn robust_refinement_strictly_increases_the_smallest_slack() {
     let q0 = start(&m);
     let task = &m.targets[2];
     let graph = graph_for(&m, 2, task.known_target().expect("pose"), &q0);
-    let SearchOutcome::Feasible(candidates) = search(
-        &graph,
-        &m.robot.chain,
-        std::slice::from_ref(&q0),
-        &m.search,
-    )
-    .outcome
-    else {
-        panic!("feasible");
-    };
+    let candidates = feasible(&m, &graph, &q0, &task.id);
     let settings = RefineSettings {
         mode: RefineMode::Robust,
         ..m.refine.clone()
@@ -187,16 +165,7 @@ fn optional_clearance_and_acuity_terms_hold_at_the_candidates() {
         Some(world),
     );
     assert!(graph.needs_frames());
-    let SearchOutcome::Feasible(candidates) = search(
-        &graph,
-        &m.robot.chain,
-        std::slice::from_ref(&q0),
-        &m.search,
-    )
-    .outcome
-    else {
-        panic!("the inline mission's pipe is reachable");
-    };
+    let candidates = feasible(&m, &graph, &q0, "the inline mission's pipe");
     let depth_max = task.constraints.bottom_depth_max_m.expect("acuity");
     // 615 px · 1.8 mm / 3 px.
     assert!((depth_max - 0.369).abs() < 1e-9);

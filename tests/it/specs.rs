@@ -6,7 +6,7 @@ use std::path::Path;
 
 use proptest::prelude::*;
 
-use super::common::{at, cylrun, stderr, stdout};
+use super::common::{at, cylrun, scratch, stderr, stdout};
 
 fn yaml_files(dir: &str) -> Vec<String> {
     let mut files: Vec<String> = std::fs::read_dir(at(dir))
@@ -125,29 +125,11 @@ fn checked_in_schemas_equal_the_generated_ones() {
     let out = cylrun(&["schema", "--check", "--out", "schemas"]);
     assert_eq!(out.status.code(), Some(0), "schema drift: {}", stderr(&out));
     // And the check can fail: a stale file is reported.
-    let dir = tempdir();
+    let dir = scratch("specs-schema");
     std::fs::write(dir.join("mission.schema.json"), "{}").expect("write");
     let stale = cylrun(&["schema", "--check", "--out", &dir.display().to_string()]);
     assert_eq!(stale.status.code(), Some(1));
     assert!(stderr(&stale).contains("mission.schema.json"));
-}
-
-fn tempdir() -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "cylrun-test-{}-{}",
-        std::process::id(),
-        rand_suffix()
-    ));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-fn rand_suffix() -> u64 {
-    use std::time::{SystemTime, UNIX_EPOCH};
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_nanos() as u64)
-        .unwrap_or(0)
 }
 
 proptest! {
@@ -159,7 +141,7 @@ proptest! {
         let cut = cut.min(text.len());
         let cut = (0..=cut).rev().find(|&i| text.is_char_boundary(i)).unwrap_or(0);
         let mangled = format!("{}{insert}{}", &text[..cut], &text[cut..]);
-        let dir = tempdir();
+        let dir = scratch("specs-files");
         let path = dir.join("mangled.yaml");
         std::fs::write(&path, mangled).expect("write");
         let _ = cylrun::mission::load_mission(&path);

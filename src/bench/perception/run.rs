@@ -1,0 +1,177 @@
+//! Running the perception benchmark: render each view, degrade its masks, run every method.
+
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{CAVITY, Degradation, View, degrade, views};
+use crate::bench::BenchError;
+use crate::perceive::{Inputs, perceive, perceive_naive};
+use crate::robot::Intrinsics;
+use crate::settings::{PerceptionSettings, PoseModel};
+
+/// A perception method under test.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// A direct ellipse fit to the whole opening-mask contour, its centre taken as the opening
+    /// centre, the sign from the body centre.
+    Naive,
+    /// §III-C as written: eq:ellipse_geometry with the bounded centre corrections.
+    Paper,
+    /// cylrun's defaults: the exact circle pose from the conic.
+    Cylrun,
+}
+
+impl Method {
+    /// Every method, in table order.
+    pub const ALL: [Self; 3] = [Self::Naive, Self::Paper, Self::Cylrun];
+
+    /// Its name in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Naive => "naive (mask contour)",
+            Self::Paper => "paper §III-C",
+            Self::Cylrun => "cylrun (conic pose)",
+        }
+    }
+}
+
+/// One method on one view.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// The view's index.
+    pub view: usize,
+    /// The method.
+    pub method: Method,
+    /// The view's tilt, deg.
+    pub tilt_deg: f64,
+    /// Its depth, m.
+    pub depth_m: f64,
+    /// Its degradation.
+    pub degradation: Degradation,
+    /// Why it failed, when it did.
+    pub failure: Option<String>,
+    /// Distance of the estimated opening centre from the truth, m.
+    pub centre_error_m: Option<f64>,
+    /// Angle between the estimated and the true axis lines (sign aside), rad.
+    pub axis_error_rad: Option<f64>,
+    /// Whether the estimated axis points into the cavity.
+    pub sign_correct: Option<bool>,
+    /// Wall time of perception (not rendering), s.
+    pub runtime_s: f64,
+}
+
+/// A finished perception benchmark.
+pub struct PerceptionBench {
+    /// The views.
+    pub views: Vec<View>,
+    /// One record per view × method, in view then method order.
+    pub records: Vec<Record>,
+    /// Wall time, s.
+    pub wall_s: f64,
+}
+
+/// The paper's §III-C: its pose formulas, without the occlusion cue.
+fn paper_settings() -> PerceptionSettings {
+    PerceptionSettings {
+        pose: PoseModel::Paper,
+        occlusion_aware: false,
+        ..PerceptionSettings::default()
+    }
+}
+
+/// Runs `method` on one view's inputs and measures it against the truth; the `cylrun` method
+/// uses `cylrun` settings.
+pub fn evaluate(
+    view: &View,
+    inputs: &Inputs,
+    k: &Intrinsics,
+    truth: &crate::sim::GroundTruth,
+    method: Method,
+    cylrun: &PerceptionSettings,
+) -> Record {
+    let (inner, outer, _) = CAVITY;
+    let started = Instant::now();
+    let estimate = match method {
+        Method::Naive => perceive_naive(inputs, k, 2.0 * inner),
+        Method::Paper => perceive(inputs, k, 2.0 * inner, outer / inner, &paper_settings()),
+        Method::Cylrun => perceive(inputs, k, 2.0 * inner, outer / inner, cylrun),
+    };
+    let runtime_s = started.elapsed().as_secs_f64();
+    let mut record = Record {
+        view: view.index,
+        method,
+        tilt_deg: view.tilt_rad.to_degrees(),
+        depth_m: view.depth_m,
+        degradation: view.degradation,
+        failure: None,
+        centre_error_m: None,
+        axis_error_rad: None,
+        sign_correct: None,
+        runtime_s,
+    };
+    match estimate {
+        Err(f) => record.failure = Some(f.to_string()),
+        Ok(e) => {
+            let axis = Vector3::from(truth.axis_camera);
+            let estimated = Vector3::from(e.axis_camera);
+            let angle = estimated.angle(&axis);
+            record.centre_error_m = Some(
+                (Vector3::from(e.opening_camera_m) - Vector3::from(truth.opening_camera_m)).norm(),
+            );
+            record.axis_error_rad = Some(angle.min(std::f64::consts::PI - angle));
+            record.sign_correct = Some(estimated.dot(&axis) > 0.0);
+        }
+    }
+    record
+}
+
+/// Runs `n` views from `seed` with `jobs` threads, the `cylrun` method with `cylrun` settings.
+///
+/// # Errors
+/// [`BenchError`] when the worker threads cannot start.
+pub fn run_perception_bench(
+    n: usize,
+    seed: u64,
+    k: &Intrinsics,
+    jobs: usize,
+    cylrun: &PerceptionSettings,
+    tick: &(dyn Fn() + Sync),
+) -> Result<PerceptionBench, BenchError> {
+    let started = Instant::now();
+    let views = views(n, seed, k);
+    let one = |view: &View| {
+        let (rendered, truth) = view.render(k);
+        let mut inputs = Inputs {
+            rgb: rendered.rgb,
+            body: rendered.body[0].clone(),
+            opening: rendered.opening[0].clone(),
+        };
+        degrade(&mut inputs, view.degradation, view.seed);
+        let records: Vec<Record> = Method::ALL
+            .iter()
+            .map(|&m| evaluate(view, &inputs, k, &truth, m, cylrun))
+            .collect();
+        tick();
+        records
+    };
+    let records: Vec<Record> = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| BenchError::Threads {
+            jobs,
+            reason: e.to_string(),
+        })?
+        .install(|| views.par_iter().map(one).collect::<Vec<_>>())
+        .into_iter()
+        .flatten()
+        .collect();
+    Ok(PerceptionBench {
+        views,
+        records,
+        wall_s: started.elapsed().as_secs_f64(),
+    })
+}

@@ -1,0 +1,91 @@
+//! `cylrun` runs one command; every failure becomes its exit code in one place.
+
+use clap::Parser;
+
+use super::args::{Cli, Command};
+use super::{Exit, Failure};
+use super::{
+    agent, bench, bench_perception, perceive, render, run, schema, self_collision, solve, validate,
+};
+
+/// Parses the command line and runs the command.
+pub fn main() -> Exit {
+    match command(Cli::parse()) {
+        Ok(exit) => exit,
+        Err(failure) => {
+            failure.print();
+            failure.exit_code()
+        }
+    }
+}
+
+/// Runs one command.
+fn command(cli: Cli) -> Result<Exit, Failure> {
+    match (cli.command, cli.spec) {
+        (
+            Some(Command::Validate {
+                files,
+                message_format,
+            }),
+            _,
+        ) => validate::run(&files, message_format),
+        (Some(Command::Schema { out, check }), _) => schema::run(&out, check),
+        (Some(Command::Solve { spec, target, json }), _) => {
+            solve::run(&spec, target.as_deref(), json)
+        }
+        (
+            Some(Command::SelfCollision {
+                urdf,
+                base,
+                tip,
+                samples,
+                seed,
+                out,
+            }),
+            _,
+        ) => self_collision::run(&urdf, &base, &tip, samples, seed, out.as_deref()),
+        (None, Some(spec)) => run::run(
+            &spec,
+            cli.out.as_deref(),
+            &crate::dispatch::DispatchOverrides {
+                connect: cli.connect,
+                zenoh_config: cli.zenoh_config,
+            },
+        ),
+        (Some(Command::Agent(args)), _) => agent::run(&args),
+        (Some(Command::Perceive(args)), _) => perceive::run(&args),
+        (
+            Some(Command::BenchPerception {
+                n,
+                seed,
+                out,
+                jobs,
+                settings,
+            }),
+            _,
+        ) => bench_perception::run(n, seed, &out, jobs, settings.as_deref()),
+        (
+            Some(Command::Render {
+                spec,
+                target,
+                posture,
+                out,
+            }),
+            _,
+        ) => render::run(&spec, &target, &posture, &out),
+        (
+            Some(Command::Bench {
+                spec,
+                targets,
+                strategies,
+                out,
+                jobs,
+            }),
+            _,
+        ) => bench::run(&spec, targets.as_deref(), &strategies, out.as_deref(), jobs),
+        (None, None) => Err(Failure::Input(
+            "give a mission to run, e.g. `cylrun specs/astm_bottom.yaml`, or see `cylrun --help`"
+                .to_owned(),
+        )),
+    }
+}

@@ -1,0 +1,276 @@
+//! The front end of §III-C end to end: rim, ellipse, the two circle poses, the selection.
+
+use serde::{Deserialize, Serialize};
+
+use super::{
+    Ellipse, EllipseGeometry, Inputs, Pose, binary, body, body_cues, conic_hypotheses,
+    ellipse_geometry, find_rim, fit_ellipse, hypotheses, image_axis, side_lines,
+};
+use crate::robot::Intrinsics;
+use crate::settings::{PerceptionSettings, PoseModel};
+
+/// Why perception gave no estimate.
+#[derive(
+    Clone, Debug, PartialEq, Eq, thiserror::Error, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(tag = "reason", content = "detail", rename_all = "snake_case")]
+pub enum Failure {
+    /// The inputs cannot be used.
+    #[error("{0}")]
+    Input(String),
+    /// The opening mask has no pixel.
+    #[error("the rim mask is empty")]
+    RimMaskEmpty,
+    /// No ellipse hypothesis reached the minimum score.
+    #[error("no ellipse found in the rim band")]
+    NoEllipse,
+    /// The ellipse leaves the image: the rim is cut off.
+    #[error("the rim ellipse touches the image border")]
+    AtBorder,
+}
+
+/// Which cue decided between the two hypotheses (eq:disambiguation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Cue {
+    /// The side-generator lines of the tube (eq:side_score), when their quality passed Q_min.
+    SideLines,
+    /// The body cues (eq:body_cues).
+    Body,
+}
+
+impl std::fmt::Display for Cue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::SideLines => "side_lines",
+            Self::Body => "body",
+        })
+    }
+}
+
+/// One scored hypothesis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Scored {
+    /// The hypothesis.
+    pub pose: Pose,
+    /// g_s, the image direction of its axis.
+    pub image_axis: (f64, f64),
+    /// q_axis.
+    pub q_axis: f64,
+    /// q_body.
+    pub q_body: f64,
+    /// q_center.
+    pub q_center: f64,
+    /// S_rgb.
+    pub s_rgb: f64,
+    /// S_side, when the line pair passed its gates.
+    pub s_side: Option<f64>,
+    /// S_dis (eq:disambiguation).
+    pub score: f64,
+}
+
+/// The estimate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Estimate {
+    /// The rim ellipse.
+    pub ellipse: Ellipse,
+    /// Its score in [0, 1].
+    pub ellipse_score: f64,
+    /// eq:ellipse_geometry.
+    pub geometry: EllipseGeometry,
+    /// Both hypotheses.
+    pub hypotheses: [Scored; 2],
+    /// Index of the selected one.
+    pub chosen: usize,
+    /// Which cue decided: `side_lines` or `body`.
+    pub cue: Cue,
+    /// Q_side of the line pair (0 without one).
+    pub side_quality: f64,
+    /// Confidence in [0, 1]: ellipse score × score margin between the hypotheses, halved for a
+    /// near-frontal view.
+    pub confidence: f64,
+    /// What to keep in mind.
+    pub warnings: Vec<String>,
+    /// p_o^C of the selected hypothesis, m.
+    pub opening_camera_m: [f64; 3],
+    /// a^C of the selected hypothesis (into the cavity).
+    pub axis_camera: [f64; 3],
+}
+
+fn touches_border(e: &Ellipse, w: u32, h: u32, margin: f64) -> bool {
+    (0..72).any(|k| {
+        let (x, y) = e.point(std::f64::consts::TAU * f64::from(k) / 72.0);
+        x < margin
+            || y < margin
+            || x > f64::from(w) - 1.0 - margin
+            || y > f64::from(h) - 1.0 - margin
+    })
+}
+
+/// What is looked for: an opening of diameter `d` (m) in `inputs`, seen through `k`, its wall's
+/// outer/inner diameter ratio `outer_over_inner`.
+#[derive(Clone, Copy)]
+struct Sought<'a> {
+    inputs: &'a Inputs,
+    k: &'a Intrinsics,
+    d: f64,
+    outer_over_inner: f64,
+}
+
+/// Scores both hypotheses and selects one (eq:body_cues, eq:side_score, eq:disambiguation).
+fn decide(
+    ellipse: Ellipse,
+    ellipse_score: f64,
+    sought: Sought<'_>,
+    s: &PerceptionSettings,
+) -> Result<Estimate, Failure> {
+    let Sought {
+        inputs,
+        k,
+        d,
+        outer_over_inner,
+    } = sought;
+    let geometry = ellipse_geometry(&ellipse, k, d);
+    let mut warnings = Vec::new();
+    let paper = || {
+        hypotheses(
+            &ellipse,
+            &geometry,
+            k,
+            s.center_kc,
+            s.center_kmax,
+            s.axis_from_viewing_ray,
+        )
+    };
+    let poses = match s.pose {
+        PoseModel::Paper => paper(),
+        PoseModel::Conic => conic_hypotheses(&ellipse, k, d).unwrap_or_else(|| {
+            warnings.push(
+                "the rim's conic is degenerate: the paper's approximate pose was used".to_owned(),
+            );
+            paper()
+        }),
+    };
+    let body_mask = binary(&inputs.body);
+    let b = body(&body_mask).ok_or_else(|| Failure::Input("the body mask is empty".to_owned()))?;
+    let side = side_lines(&body_mask, &ellipse, &b, outer_over_inner, s);
+    let side_quality = side.map_or(0.0, |x| x.1);
+    let use_side = side_quality >= s.side_quality_min;
+    let scored = poses.map(|pose| {
+        let g = image_axis(&pose, k);
+        let (q_axis, q_body, q_center) = body_cues(&b, pose.center_px, g, ellipse.minor);
+        let s_rgb = s.w_body * q_body + s.w_center * q_center + s.w_axis * q_axis;
+        let s_side = side.map(|(dir, _, _)| {
+            s.gamma_line * (1.0 + g.0 * dir.0 + g.1 * dir.1) / 2.0 + s.gamma_body * q_body
+        });
+        let score = match (use_side, s_side) {
+            (true, Some(v)) => v,
+            _ => s_rgb,
+        };
+        Scored {
+            pose,
+            image_axis: g,
+            q_axis,
+            q_body,
+            q_center,
+            s_rgb,
+            s_side,
+            score,
+        }
+    });
+    let chosen = usize::from(scored[1].score > scored[0].score);
+    let (hi, lo) = (scored[chosen].score, scored[1 - chosen].score);
+    let margin = ((hi - lo) / hi.abs().max(1e-9)).clamp(0.0, 1.0);
+    let mut confidence = ellipse_score * (0.5 + 0.5 * margin);
+    if geometry.ratio > s.near_frontal_ratio {
+        warnings.push(format!(
+            "near-frontal view (ρ = {:.3} > {:.3}): the minor axis direction, hence the axis sign, is unreliable",
+            geometry.ratio, s.near_frontal_ratio
+        ));
+        confidence *= 0.5;
+    }
+    let best = scored[chosen].pose;
+    Ok(Estimate {
+        ellipse,
+        ellipse_score,
+        geometry,
+        hypotheses: scored,
+        chosen,
+        cue: if use_side && side.is_some() {
+            Cue::SideLines
+        } else {
+            Cue::Body
+        },
+        side_quality,
+        confidence,
+        warnings,
+        opening_camera_m: best.opening_camera_m,
+        axis_camera: best.axis_camera,
+    })
+}
+
+/// Estimates the opening of diameter `d` (m; `outer_over_inner` is the wall's outer/inner
+/// diameter ratio, for the side-line gates).
+///
+/// # Errors
+/// A [`Failure`] with the reason.
+pub fn perceive(
+    inputs: &Inputs,
+    k: &Intrinsics,
+    d: f64,
+    outer_over_inner: f64,
+    s: &PerceptionSettings,
+) -> Result<Estimate, Failure> {
+    inputs.check()?;
+    let gray = inputs.gray();
+    let rim = find_rim(&gray, &inputs.opening, &inputs.body, s, outer_over_inner)
+        .ok_or(Failure::NoEllipse)?;
+    if rim.score < s.min_score {
+        return Err(Failure::NoEllipse);
+    }
+    let (w, h) = inputs.rgb.dimensions();
+    if touches_border(&rim.ellipse, w, h, s.border_margin_px) {
+        return Err(Failure::AtBorder);
+    }
+    let sought = Sought {
+        inputs,
+        k,
+        d,
+        outer_over_inner,
+    };
+    decide(rim.ellipse, rim.score, sought, s)
+}
+
+/// The naive baseline: a direct ellipse fit to the whole opening-mask contour, the ellipse
+/// centre taken as the opening centre (no correction), the sign from the body centre alone.
+///
+/// # Errors
+/// A [`Failure`] with the reason.
+pub fn perceive_naive(inputs: &Inputs, k: &Intrinsics, d: f64) -> Result<Estimate, Failure> {
+    inputs.check()?;
+    let mask = binary(&inputs.opening);
+    let inner = imageproc::morphology::erode(&mask, imageproc::distance_transform::Norm::LInf, 1);
+    let contour: Vec<(f64, f64)> = mask
+        .enumerate_pixels()
+        .filter(|(x, y, p)| p.0[0] > 0 && inner.get_pixel(*x, *y).0[0] == 0)
+        .map(|(x, y, _)| (f64::from(x), f64::from(y)))
+        .collect();
+    let (ellipse, _) = fit_ellipse(&contour).ok_or(Failure::NoEllipse)?;
+    let naive = PerceptionSettings {
+        pose: PoseModel::Paper,
+        center_kc: 0.0,
+        axis_from_viewing_ray: false,
+        w_body: 1.0,
+        w_center: 0.0,
+        w_axis: 0.0,
+        side_quality_min: f64::INFINITY,
+        ..PerceptionSettings::default()
+    };
+    let sought = Sought {
+        inputs,
+        k,
+        d,
+        outer_over_inner: 1.0,
+    };
+    decide(ellipse, 1.0, sought, &naive)
+}

@@ -1,0 +1,192 @@
+//! The score of a rim ellipse hypothesis: edge support, angular coverage, mask consistency,
+//! fitting residual and spatial distribution, each weighted by a setting; with the occlusion
+//! cue, only over directions where the image can show the rim.
+
+use image::GrayImage;
+
+use super::ellipse::{Conic, Ellipse};
+use crate::settings::PerceptionSettings;
+
+/// Scores a hypothesis against the band's edges and the refined mask.
+pub(super) struct Scorer<'a> {
+    pub(super) edges: &'a GrayImage,
+    pub(super) mask: &'a GrayImage,
+    pub(super) mask_area: usize,
+    pub(super) points: &'a [(f64, f64)],
+    /// Pixels outside the body mask (occlusion-aware scoring): the image cannot show the rim
+    /// there, so they count neither for nor against a hypothesis.
+    pub(super) hidden: Option<&'a GrayImage>,
+    /// Where the crop the scorer sees lies in the image.
+    pub(super) frame: Frame,
+    pub(super) s: &'a PerceptionSettings,
+}
+
+/// A crop of the image: its origin in the image and the image's size.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Frame {
+    /// The crop: columns `x0..x1`, rows `y0..y1`.
+    pub(super) x0: u32,
+    pub(super) y0: u32,
+    pub(super) x1: u32,
+    pub(super) y1: u32,
+    /// The image's size.
+    pub(super) width: u32,
+    pub(super) height: u32,
+}
+
+impl Frame {
+    /// The crop of `images` around the nonzero pixels of `roi` with a `margin`, or `None` when
+    /// `roi` is empty.
+    pub(super) fn around(roi: &GrayImage, margin: u32) -> Option<Self> {
+        let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+        for (x, y, p) in roi.enumerate_pixels() {
+            if p.0[0] > 127 {
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            }
+        }
+        (x0 <= x1).then(|| Self {
+            x0: x0.saturating_sub(margin),
+            y0: y0.saturating_sub(margin),
+            x1: (x1 + margin + 1).min(roi.width()),
+            y1: (y1 + margin + 1).min(roi.height()),
+            width: roi.width(),
+            height: roi.height(),
+        })
+    }
+
+    pub(super) fn crop(&self, image: &GrayImage) -> GrayImage {
+        let (w, h) = (self.x1 - self.x0, self.y1 - self.y0);
+        image::imageops::crop_imm(image, self.x0, self.y0, w, h).to_image()
+    }
+}
+
+/// Fewer known ellipse samples than this fraction: the hypothesis is scored as unsupported.
+pub(super) const MIN_KNOWN: f64 = 1.0 / 3.0;
+
+impl Scorer<'_> {
+    /// Whether crop pixel `(x, y)` is outside the body (the crop holds the whole body).
+    pub(super) fn is_hidden(&self, x: f64, y: f64) -> bool {
+        self.hidden.is_some_and(|h| {
+            let (px, py) = (x.round(), y.round());
+            let inside =
+                px >= 0.0 && py >= 0.0 && px < f64::from(h.width()) && py < f64::from(h.height());
+            !inside || h.get_pixel(px as u32, py as u32).0[0] > 0
+        })
+    }
+
+    pub(super) fn near_edge(&self, x: f64, y: f64) -> bool {
+        let (w, h) = (self.edges.width() as i64, self.edges.height() as i64);
+        let (cx, cy) = (x.round() as i64, y.round() as i64);
+        let r = self.s.inlier_px.ceil() as i64;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (px, py) = (cx + dx, cy + dy);
+                if px >= 0
+                    && py >= 0
+                    && px < w
+                    && py < h
+                    && self.edges.get_pixel(px as u32, py as u32).0[0] > 0
+                {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    pub(super) fn score(&self, e: &Ellipse, conic: &Conic, own: &[(f64, f64)]) -> f64 {
+        let samples = 72;
+        let known: Vec<(f64, f64)> = (0..samples)
+            .map(|k| e.point(std::f64::consts::TAU * f64::from(k) / f64::from(samples)))
+            .filter(|&(x, y)| !self.is_hidden(x, y))
+            .collect();
+        let known_fraction = known.len() as f64 / f64::from(samples);
+        if known_fraction < MIN_KNOWN {
+            return 0.0;
+        }
+        let support = known.iter().filter(|&&(x, y)| self.near_edge(x, y)).count() as f64
+            / known.len() as f64;
+        let inliers: Vec<&(f64, f64)> = self
+            .points
+            .iter()
+            .filter(|p| conic.sampson(p.0, p.1) < self.s.inlier_px)
+            .collect();
+        let bins = 36usize;
+        let mut covered = vec![false; bins];
+        let (mut mx, mut my) = (0.0, 0.0);
+        for p in &inliers {
+            let t = e.parameter(p.0, p.1).rem_euclid(std::f64::consts::TAU);
+            covered[((t / std::f64::consts::TAU) * bins as f64) as usize % bins] = true;
+            mx += p.0;
+            my += p.1;
+        }
+        // Coverage of the bins the image can show.
+        let visible = (0..bins)
+            .filter(|&b| {
+                let (x, y) = e.point(std::f64::consts::TAU * (b as f64 + 0.5) / bins as f64);
+                !self.is_hidden(x, y)
+            })
+            .count()
+            .max(1);
+        let coverage = (covered.iter().filter(|c| **c).count() as f64 / visible as f64).min(1.0);
+        let n = inliers.len().max(1) as f64;
+        let distribution = if inliers.is_empty() {
+            0.0
+        } else {
+            (1.0 - ((mx / n - e.u).hypot(my / n - e.v) / (e.minor / 2.0).max(1.0))).max(0.0)
+        };
+        let residual = own
+            .iter()
+            .map(|p| conic.sampson(p.0, p.1).min(10.0).powi(2))
+            .sum::<f64>()
+            / own.len().max(1) as f64;
+        let residual = (-residual.sqrt() / self.s.inlier_px).exp();
+        let mask = self.iou(e);
+        let s = self.s;
+        let total = s.w_support + s.w_coverage + s.w_mask + s.w_residual + s.w_distribution;
+        (s.w_support * support
+            + s.w_coverage * coverage
+            + s.w_mask * mask
+            + s.w_residual * residual
+            + s.w_distribution * distribution)
+            / total.max(1e-12)
+    }
+
+    /// IoU of the filled ellipse with the refined mask, on the pixels of their bounding box.
+    pub(super) fn iou(&self, e: &Ellipse) -> f64 {
+        let r = e.major / 2.0 + 2.0;
+        // The box, clamped to the image (not the crop: outside it the mask is empty).
+        let f = self.frame;
+        let (left, top) = (-f64::from(f.x0), -f64::from(f.y0));
+        let (right, bottom) = (
+            f64::from(f.width - f.x0) - 1.0,
+            f64::from(f.height - f.y0) - 1.0,
+        );
+        let (x0, x1) = (
+            (e.u - r).max(left).floor() as i64,
+            (e.u + r).min(right).max(left).floor() as i64,
+        );
+        let (y0, y1) = (
+            (e.v - r).max(top).floor() as i64,
+            (e.v + r).min(bottom).max(top).floor() as i64,
+        );
+        let (w, h) = (i64::from(self.mask.width()), i64::from(self.mask.height()));
+        let (mut inter, mut union, mut boxed) = (0usize, 0usize, 0usize);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                if self.is_hidden(x as f64, y as f64) {
+                    continue;
+                }
+                let inside = e.contains(x as f64, y as f64);
+                let masked = (0..w).contains(&x)
+                    && (0..h).contains(&y)
+                    && self.mask.get_pixel(x as u32, y as u32).0[0] > 0;
+                inter += usize::from(inside && masked);
+                union += usize::from(inside || masked);
+                boxed += usize::from(masked);
+            }
+        }
+        // Mask pixels outside the box count against the union too.
+        inter as f64 / (union + self.mask_area - boxed).max(1) as f64
+    }
+}

@@ -1,0 +1,158 @@
+//! The multistart search (§III-E): seeds drawn up front from the spec's seed, each descended
+//! by coordinate search in parallel, the distinct feasible ones kept (eq:candidate_set).
+
+use std::time::Instant;
+
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::graph::{Cost, Objective, Terms};
+
+use super::{SeedRun, coordinate_search, distinct};
+use crate::robot::Chain;
+use crate::settings::SearchSettings;
+
+/// A ranked configuration.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Candidate {
+    /// Joint values, chain order.
+    pub q: Vec<f64>,
+    /// Its lexicographic cost.
+    pub cost: Cost,
+    /// Its term values.
+    pub terms: Terms,
+    /// The seed it came from.
+    pub seed: usize,
+}
+
+/// What the search found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SearchOutcome {
+    /// At least one feasible configuration: the best distinct ones, best first.
+    Feasible(Vec<Candidate>),
+    /// No seed reached feasibility: the lexicographically best state and what it violates.
+    NoFeasibleView {
+        /// The best state found.
+        best: Candidate,
+        /// The hard terms it violates.
+        violated: Vec<String>,
+    },
+}
+
+/// Counters of one search.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+pub struct SearchStats {
+    /// Seeds run.
+    pub seeds: usize,
+    /// Seeds that ended feasible.
+    pub feasible_seeds: usize,
+    /// Cost evaluations (one FK pass each).
+    pub evaluations: u64,
+    /// Coordinate updates.
+    pub updates: u64,
+    /// Wall time, seconds.
+    pub elapsed_s: f64,
+    /// Whether the first search found nothing and a wider one ran (`solver.escalation_seeds`);
+    /// the counters then add up both.
+    #[serde(default)]
+    pub escalated: bool,
+}
+
+/// The outcome with its counters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchResult {
+    /// Candidates or the best infeasible state.
+    pub outcome: SearchOutcome,
+    /// Counters.
+    pub stats: SearchStats,
+}
+
+/// The seeds, split evenly between the centres (the first is q0): each centre itself, then
+/// uniform draws within `seed_radius` of it, clamped to the limits; then `global_seeds` drawn
+/// uniformly over the whole joint range.
+pub fn seeds(chain: &Chain, centers: &[Vec<f64>], settings: &SearchSettings) -> Vec<Vec<f64>> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(settings.rng_seed);
+    let r = settings.seed_radius;
+    let count = centers.len().max(1);
+    (0..settings.seeds + settings.global_seeds)
+        .map(|k| {
+            let mut q = centers.get(k % count).cloned().unwrap_or_default();
+            if k >= settings.seeds {
+                for (v, j) in q.iter_mut().zip(&chain.joints) {
+                    *v = rng.random_range(j.lower..=j.upper);
+                }
+            } else if k >= count && r > 0.0 {
+                for v in &mut q {
+                    *v += rng.random_range(-r..=r);
+                }
+            }
+            chain.clamp(&mut q);
+            q
+        })
+        .collect()
+}
+
+/// Runs the multistart search from seeds around `centers` (the first is the current state).
+pub fn search<O: Objective>(
+    graph: &O,
+    chain: &Chain,
+    centers: &[Vec<f64>],
+    settings: &SearchSettings,
+) -> SearchResult {
+    let started = Instant::now();
+    let starts = seeds(chain, centers, settings);
+    let runs: Vec<SeedRun> = starts
+        .par_iter()
+        .map(|q| coordinate_search(graph, chain, q, settings))
+        .collect();
+    let stats = SearchStats {
+        seeds: runs.len(),
+        feasible_seeds: runs.iter().filter(|r| r.cost.feasible()).count(),
+        evaluations: runs.iter().map(|r| u64::from(r.evaluations)).sum(),
+        updates: runs.iter().map(|r| u64::from(r.updates)).sum(),
+        elapsed_s: started.elapsed().as_secs_f64(),
+        escalated: false,
+    };
+    let mut candidates: Vec<Candidate> = runs
+        .into_iter()
+        .enumerate()
+        .map(|(seed, run)| Candidate {
+            q: run.q,
+            cost: run.cost,
+            terms: run.terms,
+            seed,
+        })
+        .collect();
+    // Stable sort: ties keep seed order, so the ranking is deterministic.
+    candidates.sort_by(|a, b| a.cost.lex_cmp(&b.cost));
+    let outcome = match candidates.first() {
+        Some(best) if best.cost.feasible() => {
+            let feasible: Vec<Candidate> = candidates
+                .into_iter()
+                .filter(|c| c.cost.feasible())
+                .collect();
+            SearchOutcome::Feasible(distinct(feasible, graph, settings))
+        }
+        Some(best) => SearchOutcome::NoFeasibleView {
+            violated: graph.violated(&best.terms),
+            best: best.clone(),
+        },
+        // Zero seeds (a spec validation prevents it): report the centre itself.
+        None => {
+            let center = centers.first().cloned().unwrap_or_default();
+            let (cost, terms) = graph.evaluate_state(chain, &center);
+            SearchOutcome::NoFeasibleView {
+                violated: graph.violated(&terms),
+                best: Candidate {
+                    q: center,
+                    cost,
+                    terms,
+                    seed: 0,
+                },
+            }
+        }
+    };
+    SearchResult { outcome, stats }
+}

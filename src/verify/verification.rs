@@ -1,0 +1,142 @@
+//! The verification of one joint state against one target (§III-F).
+
+use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::observe::{
+    Constraints, Target, aperture_test, bottom_sample, camera_fk, gaze_error, observation_geometry,
+    visibility_closed_form, visibility_sampled,
+};
+use crate::robot::{Chain, Intrinsics, Iso};
+
+/// The verification of one achieved state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Verification {
+    /// e_axis at the measured state, rad.
+    pub axis_error_rad: f64,
+    /// e_lat, m.
+    pub lateral_error_m: f64,
+    /// d_axial, m.
+    pub axial_distance_m: f64,
+    /// e_gaze, rad.
+    pub gaze_error_rad: f64,
+    /// V by sampling the bottom (eq:aperture_test).
+    pub visibility: f64,
+    /// V in closed form (disk intersection).
+    pub visibility_closed_form: f64,
+    /// V counting only samples that also fall inside the image.
+    pub visibility_in_image: f64,
+    /// Whether the state lies in C_obs.
+    pub in_region: bool,
+    /// In region and V ≥ V_min.
+    pub success: bool,
+    /// Distance of the camera centre from the nominal view's, m (diagnostic).
+    pub position_error_m: f64,
+    /// Rotation angle between the camera and the nominal view, rad (diagnostic).
+    pub angular_error_rad: f64,
+}
+
+/// The nominal single view of a target (see the module docs for its roll).
+pub fn nominal_view(target: &Target, desired: f64, base_from_world: &Iso) -> Iso {
+    let z = target.axis.into_inner();
+    let gravity = base_from_world.rotation * -Vector3::z();
+    let mut down = gravity - z * z.dot(&gravity);
+    if down.norm() < 1e-6 {
+        let x = Vector3::x();
+        down = x - z * z.dot(&x);
+    }
+    let y = down.normalize();
+    let x = y.cross(&z);
+    let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+    Iso::from_parts((target.opening - z * desired).into(), rotation)
+}
+
+/// The visibility of each of `n` bottom samples from `camera`, and its pixel position (if in
+/// front of the camera).
+pub fn bottom_samples(
+    camera: &Iso,
+    target: &Target,
+    clearance: f64,
+    intrinsics: &Intrinsics,
+    n: u32,
+) -> Vec<(Option<(f64, f64)>, bool)> {
+    let centre = camera.translation.vector;
+    let camera_from_base = camera.inverse();
+    (0..n)
+        .map(|k| {
+            let p = bottom_sample(target, k, n);
+            let in_camera = camera_from_base.transform_point(&Point3::from(p)).coords;
+            (
+                intrinsics.project(&in_camera),
+                aperture_test(&centre, &p, target, clearance),
+            )
+        })
+        .collect()
+}
+
+/// Verifies the state `measured`.
+pub fn verify(
+    chain: &Chain,
+    tip_from_camera: &Iso,
+    intrinsics: &Intrinsics,
+    target: &Target,
+    constraints: &Constraints,
+    measured: &[f64],
+    base_from_world: &Iso,
+) -> Verification {
+    let camera = camera_fk(chain, measured, tip_from_camera);
+    let g = observation_geometry(&camera, target);
+    let c = constraints;
+    let centre = camera.translation.vector;
+    let n = c.visibility_samples;
+    let visibility = visibility_sampled(&centre, target, c.clearance_m, n);
+    let samples = bottom_samples(&camera, target, c.clearance_m, intrinsics, n);
+    let in_image = samples
+        .iter()
+        .filter(|(px, visible)| *visible && px.is_some_and(|(u, v)| intrinsics.contains(u, v)))
+        .count();
+    let in_region = c.contains(&g);
+    let nominal = nominal_view(target, c.standoff_desired_m, base_from_world);
+    Verification {
+        axis_error_rad: g.axis_error,
+        lateral_error_m: g.lateral_error,
+        axial_distance_m: g.axial_distance,
+        gaze_error_rad: gaze_error(&camera, &c.gaze_proxy(target)),
+        visibility,
+        visibility_closed_form: visibility_closed_form(&centre, target, c.clearance_m),
+        visibility_in_image: in_image as f64 / f64::from(n.max(1)),
+        in_region,
+        success: in_region && visibility >= c.visibility_min,
+        position_error_m: (centre - nominal.translation.vector).norm(),
+        angular_error_rad: (nominal.rotation.inverse() * camera.rotation).angle(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Unit;
+
+    #[test]
+    fn the_nominal_view_looks_along_the_axis_with_an_upright_image() {
+        let target = Target {
+            opening: Vector3::new(0.5, 0.0, 0.2),
+            axis: Unit::new_normalize(Vector3::x()),
+            length: 0.055,
+            inner_radius: 0.025,
+            outer_radius: 0.03,
+        };
+        let view = nominal_view(&target, 0.2, &Iso::identity());
+        assert!((view.translation.vector - Vector3::new(0.3, 0.0, 0.2)).norm() < 1e-12);
+        assert!((view.rotation * Vector3::z() - Vector3::x()).norm() < 1e-12);
+        // Image down is world down.
+        assert!((view.rotation * Vector3::y() + Vector3::z()).norm() < 1e-12);
+        // A vertical axis falls back to base x for image down.
+        let down = Target {
+            axis: Unit::new_normalize(-Vector3::z()),
+            ..target
+        };
+        let view = nominal_view(&down, 0.2, &Iso::identity());
+        assert!((view.rotation * Vector3::y() - Vector3::x()).norm() < 1e-12);
+    }
+}
