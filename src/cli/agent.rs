@@ -41,6 +41,18 @@ pub struct AgentArgs {
     /// Plans older than this are refused, s.
     #[arg(long, default_value_t = 30.0)]
     pub max_plan_age: f64,
+    /// Plans that last longer than this are refused, s.
+    #[arg(long, default_value_t = 300.0)]
+    pub max_plan_duration: f64,
+    /// Plans with more waypoints than this are refused.
+    #[arg(long, default_value_t = 100_000)]
+    pub max_waypoints: usize,
+    /// Plans created further in the future than this (clock skew) are refused, s.
+    #[arg(long, default_value_t = 2.0)]
+    pub max_clock_skew: f64,
+    /// Requests larger than this are refused unread, bytes.
+    #[arg(long, default_value_t = 16 << 20)]
+    pub max_payload_bytes: usize,
     /// Simulate the eye-in-hand camera with this mission's true scene (answers `capture`).
     #[arg(long)]
     pub camera_scene: Option<PathBuf>,
@@ -57,6 +69,10 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
     let dof = robot.model.chain.dof();
     let info = PlatformInfo {
         max_plan_age_s: args.max_plan_age,
+        max_plan_duration_s: args.max_plan_duration,
+        max_waypoints: args.max_waypoints,
+        max_clock_skew_s: args.max_clock_skew,
+        max_payload_bytes: args.max_payload_bytes,
         ..PlatformInfo::of(&platform, &robot.model.chain)
     };
     let model = ExecutionSettings {

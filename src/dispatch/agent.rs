@@ -6,8 +6,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use super::capture::{CaptureRequest, CaptureResult, CaptureStatus};
-use super::check::PlatformInfo;
-use super::check::check_plan;
+use sha2::Digest;
+
+use super::check::{PlatformInfo, check_plan};
 use super::driver::Driver;
 use super::messages::{
     ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, now_unix_s,
@@ -19,7 +20,26 @@ pub struct AgentCore {
     info: PlatformInfo,
     busy: AtomicBool,
     cancel: Arc<AtomicBool>,
-    done: Mutex<HashMap<String, ExecutionResult>>,
+    /// Every executed plan id with the digest of its content and its result.
+    done: Mutex<HashMap<String, (String, ExecutionResult)>>,
+}
+
+/// Frees the execution slot when dropped: on every path out of an execution, a panic included.
+struct Slot<'a>(&'a AtomicBool);
+
+impl Drop for Slot<'_> {
+    fn drop(&mut self) {
+        self.0.store(false, Ordering::SeqCst);
+    }
+}
+
+/// SHA-256 of a plan's JSON, hex: what makes two plans under one id the same plan.
+fn digest(plan: &Plan) -> String {
+    let bytes = serde_json::to_vec(plan).unwrap_or_default();
+    sha2::Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 impl AgentCore {
@@ -102,18 +122,31 @@ impl AgentCore {
         }
     }
 
-    /// Handles one plan: replay a stored result, refuse when busy or invalid, else execute.
+    /// Handles one plan: replay the stored result of a retry (same id, same content), refuse a
+    /// different plan under a known id, refuse when busy or invalid, else execute. The slot is
+    /// freed on every path; a driver that panics fails its plan and the agent stays up.
     pub fn handle(&self, plan: &Plan, publish: &mut dyn FnMut(JointState)) -> ExecutionResult {
-        if let Some(stored) = self
+        let digest = digest(plan);
+        let stored = self
             .done
             .lock()
             .ok()
-            .and_then(|d| d.get(&plan.plan_id).cloned())
-        {
-            return ExecutionResult {
-                replayed: true,
-                ..stored
-            };
+            .and_then(|d| d.get(&plan.plan_id).cloned());
+        if let Some((known, result)) = stored {
+            if known == digest {
+                return ExecutionResult {
+                    replayed: true,
+                    ..result
+                };
+            }
+            return self.reply(
+                &plan.plan_id,
+                ExecutionStatus::Conflict,
+                format!(
+                    "plan id `{}` was executed with other content; a new plan needs a new id",
+                    plan.plan_id
+                ),
+            );
         }
         if self.busy.swap(true, Ordering::SeqCst) {
             return self.reply(
@@ -122,8 +155,27 @@ impl AgentCore {
                 "another plan is executing; one plan at a time".to_owned(),
             );
         }
-        let result = self.execute_exclusive(plan, publish);
-        self.busy.store(false, Ordering::SeqCst);
+        let _slot = Slot(&self.busy);
+        let run = std::panic::AssertUnwindSafe(|| self.execute_exclusive(plan, publish));
+        let result = std::panic::catch_unwind(run).unwrap_or_else(|panic| {
+            let why = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                .unwrap_or_default();
+            self.driver.clear_poison();
+            self.reply(
+                &plan.plan_id,
+                ExecutionStatus::Failed,
+                format!("the driver failed: {why}"),
+            )
+        });
+        // A refused plan never moved: the same id may come again once it can be executed.
+        if result.status != ExecutionStatus::Refused
+            && let Ok(mut done) = self.done.lock()
+        {
+            done.insert(plan.plan_id.clone(), (digest, result.clone()));
+        }
         result
     }
 
@@ -145,10 +197,6 @@ impl AgentCore {
         }
         self.cancel.store(false, Ordering::SeqCst);
         let cancel = self.cancel.clone();
-        let result = driver.execute(plan, publish, &|| cancel.load(Ordering::SeqCst));
-        if let Ok(mut done) = self.done.lock() {
-            done.insert(plan.plan_id.clone(), result.clone());
-        }
-        result
+        driver.execute(plan, publish, &|| cancel.load(Ordering::SeqCst))
     }
 }

@@ -19,6 +19,39 @@ pub struct PlatformInfo {
     pub velocity_rad_s: Vec<f64>,
     /// Plans older than this are refused, s.
     pub max_plan_age_s: f64,
+    /// Plans created more than this in the future (by the agent's clock) are refused, s.
+    #[serde(default = "default_clock_skew")]
+    pub max_clock_skew_s: f64,
+    /// Plans that last longer than this are refused, s.
+    #[serde(default = "default_duration")]
+    pub max_plan_duration_s: f64,
+    /// Plans with more waypoints than this are refused.
+    #[serde(default = "default_waypoints")]
+    pub max_waypoints: usize,
+    /// Requests larger than this are refused before they are parsed, bytes.
+    #[serde(default = "default_payload")]
+    pub max_payload_bytes: usize,
+}
+
+/// Default of [`PlatformInfo::max_clock_skew_s`]: two seconds.
+fn default_clock_skew() -> f64 {
+    2.0
+}
+
+/// Default of [`PlatformInfo::max_plan_duration_s`]: five minutes.
+fn default_duration() -> f64 {
+    300.0
+}
+
+/// Default of [`PlatformInfo::max_waypoints`]: 100 000 (a 5-minute plan sampled at 200 Hz
+/// has 60 000).
+fn default_waypoints() -> usize {
+    100_000
+}
+
+/// Default of [`PlatformInfo::max_payload_bytes`]: 16 MiB.
+fn default_payload() -> usize {
+    16 << 20
 }
 
 impl PlatformInfo {
@@ -31,6 +64,10 @@ impl PlatformInfo {
             upper_rad: chain.joints.iter().map(|j| j.upper).collect(),
             velocity_rad_s: platform.limits.velocity_rad_s.clone(),
             max_plan_age_s: 30.0,
+            max_clock_skew_s: default_clock_skew(),
+            max_plan_duration_s: default_duration(),
+            max_waypoints: default_waypoints(),
+            max_payload_bytes: default_payload(),
         }
     }
 }
@@ -128,6 +165,30 @@ pub enum Refusal {
         /// Limit.
         limit: String,
     },
+    /// The plan was created in the future by more than the allowed clock skew.
+    #[error("plan is created {ahead} s in the future, the clock-skew limit is {limit} s")]
+    Future {
+        /// How far ahead, s.
+        ahead: String,
+        /// The limit, s.
+        limit: String,
+    },
+    /// The plan lasts too long.
+    #[error("plan lasts {duration} s, the limit is {limit} s")]
+    TooLong {
+        /// Its duration, s.
+        duration: String,
+        /// The limit, s.
+        limit: String,
+    },
+    /// The plan has too many waypoints.
+    #[error("plan has {count} waypoints, the limit is {limit}")]
+    TooManyWaypoints {
+        /// Its waypoints.
+        count: usize,
+        /// The limit.
+        limit: usize,
+    },
     /// The plan does not start where the arm is.
     #[error("plan starts {distance} rad from the arm's state")]
     StartMismatch {
@@ -169,8 +230,20 @@ pub fn check_plan(
             what: "the trajectory",
         });
     }
+    if plan.waypoints.len() > info.max_waypoints {
+        return Err(Refusal::TooManyWaypoints {
+            count: plan.waypoints.len(),
+            limit: info.max_waypoints,
+        });
+    }
     let n = info.joint_names.len();
     let age = now_unix_s - plan.created_unix_s;
+    if age.is_finite() && -age > info.max_clock_skew_s {
+        return Err(Refusal::Future {
+            ahead: format!("{:.1}", -age),
+            limit: format!("{:.1}", info.max_clock_skew_s),
+        });
+    }
     if !age.is_finite() || age > info.max_plan_age_s {
         return Err(Refusal::Stale {
             age: format!("{age:.1}"),
@@ -202,6 +275,13 @@ pub fn check_plan(
     }
     if plan.waypoints[0].t_s != 0.0 {
         return Err(Refusal::Times { index: 0 });
+    }
+    let duration = plan.waypoints[plan.waypoints.len() - 1].t_s;
+    if duration > info.max_plan_duration_s {
+        return Err(Refusal::TooLong {
+            duration: format!("{duration:.1}"),
+            limit: format!("{:.1}", info.max_plan_duration_s),
+        });
     }
     for (index, pair) in plan.waypoints.windows(2).enumerate() {
         let dt = pair[1].t_s - pair[0].t_s;

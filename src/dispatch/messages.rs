@@ -53,6 +53,8 @@ pub enum ExecutionStatus {
     Cancelled,
     /// The driver failed during execution.
     Failed,
+    /// A different plan was sent under a plan id this agent has executed; nothing moved.
+    Conflict,
 }
 
 /// Tracking error statistics over the executed samples (measured − commanded).

@@ -66,23 +66,25 @@ impl AgentServer {
                 .map_err(declare(keys.joint_states()))?,
         );
         let handler_core = core.clone();
-        let execute =
-            serve_json(
-                &session,
-                keys.execute(),
-                move |request: Result<Plan, _>| match request {
-                    Ok(plan) => handler_core.handle(&plan, &mut |state| {
-                        if let Ok(json) = serde_json::to_vec(&state) {
-                            let _ = publisher.put(json).wait();
-                        }
-                    }),
-                    Err(e) => malformed(format!("malformed plan: {e}")),
-                },
-            )?;
+        let limit = core.info().max_payload_bytes;
+        let execute = serve_json(
+            &session,
+            keys.execute(),
+            limit,
+            move |request: Result<Plan, _>| match request {
+                Ok(plan) => handler_core.handle(&plan, &mut |state| {
+                    if let Ok(json) = serde_json::to_vec(&state) {
+                        let _ = publisher.put(json).wait();
+                    }
+                }),
+                Err(e) => malformed(format!("malformed plan: {e}")),
+            },
+        )?;
         let capture_core = core.clone();
         let capture = serve_json(
             &session,
             keys.capture(),
+            limit,
             move |request: Result<CaptureRequest, _>| match request {
                 Ok(request) => capture_core.capture(&request),
                 Err(e) => CaptureResult::refused(
@@ -134,12 +136,29 @@ impl AgentServer {
     }
 }
 
+/// A request the agent cannot read.
+#[derive(Debug, thiserror::Error)]
+enum Unreadable {
+    /// Larger than the agent's payload limit (never parsed).
+    #[error("the payload has {bytes} bytes, the limit is {limit}")]
+    TooLarge {
+        /// Its size.
+        bytes: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// Not the JSON of the message.
+    #[error(transparent)]
+    Json(serde_json::Error),
+}
+
 /// Declares a queryable on `key` whose JSON requests `answer` turns into JSON replies, each
 /// query on its own thread (so a long execution never holds up the next query's answer).
 fn serve_json<Request, Reply>(
     session: &Session,
     key: String,
-    answer: impl Fn(Result<Request, serde_json::Error>) -> Reply + Send + Sync + 'static,
+    max_bytes: usize,
+    answer: impl Fn(Result<Request, Unreadable>) -> Reply + Send + Sync + 'static,
 ) -> Result<Queryable<()>, TransportError>
 where
     Request: serde::de::DeserializeOwned,
@@ -155,7 +174,15 @@ where
                     .payload()
                     .map(|p| p.to_bytes().into_owned())
                     .unwrap_or_default();
-                let reply = answer(serde_json::from_slice::<Request>(&bytes));
+                let request = if bytes.len() > max_bytes {
+                    Err(Unreadable::TooLarge {
+                        bytes: bytes.len(),
+                        limit: max_bytes,
+                    })
+                } else {
+                    serde_json::from_slice::<Request>(&bytes).map_err(Unreadable::Json)
+                };
+                let reply = answer(request);
                 let body = serde_json::to_vec(&reply).unwrap_or_default();
                 if let Err(e) = query.reply(query.key_expr().clone(), body).wait() {
                     tracing::warn!("cannot reply to {}: {e}", query.key_expr());

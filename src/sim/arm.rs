@@ -14,6 +14,9 @@ use crate::dispatch::{
 use crate::robot::{Chain, Intrinsics, Iso};
 use crate::settings::ExecutionSettings;
 
+/// The simulated arm's control period: cancel takes effect within one, s.
+const CONTROL_PERIOD_S: f64 = 0.01;
+
 /// The simulated eye-in-hand camera: renders the true scene from the arm's measured state.
 pub struct SimCamera {
     /// What the camera sees (the truth).
@@ -56,6 +59,8 @@ impl SimulatedArm {
         self
     }
 
+    /// The measured state at `commanded`: bias (at the goal) and Gaussian noise, clamped into
+    /// the joint limits, as a real arm's encoders can never read beyond its stops.
     fn measure(&mut self, commanded: &[f64], with_bias: bool) -> Vec<f64> {
         commanded
             .iter()
@@ -63,9 +68,45 @@ impl SimulatedArm {
             .map(|(j, c)| {
                 let bias = if with_bias { self.model.bias[j] } else { 0.0 };
                 let z: f64 = StandardNormal.sample(&mut self.rng);
-                c + bias + self.model.noise_std[j] * z
+                let v = c + bias + self.model.noise_std[j] * z;
+                v.clamp(self.info.lower_rad[j], self.info.upper_rad[j])
             })
             .collect()
+    }
+
+    /// Plays the segment from `t0_s` to `t1_s` in real time (scaled by the realtime factor), one
+    /// control period at a time; `Some(fraction)` of the segment done when `cancelled()` turned
+    /// true inside it. Instant playback (factor 0) never waits.
+    fn play_segment(&self, t0_s: f64, t1_s: f64, cancelled: &dyn Fn() -> bool) -> Option<f64> {
+        let total = (t1_s - t0_s) * self.model.realtime_factor;
+        if total <= 0.0 || !total.is_finite() {
+            return None;
+        }
+        let mut done = 0.0;
+        while done < total {
+            if cancelled() {
+                return Some(done / total);
+            }
+            let step = CONTROL_PERIOD_S.min(total - done);
+            std::thread::sleep(Duration::from_secs_f64(step));
+            done += step;
+        }
+        None
+    }
+
+    fn publish_state(
+        &mut self,
+        plan: &Plan,
+        measured: &[f64],
+        publish: &mut dyn FnMut(JointState),
+    ) {
+        self.state = measured.to_vec();
+        publish(JointState {
+            plan_id: plan.plan_id.clone(),
+            stamp_unix_s: now_unix_s(),
+            names: self.info.joint_names.clone(),
+            position_rad: measured.to_vec(),
+        });
     }
 }
 
@@ -86,59 +127,65 @@ impl Driver for SimulatedArm {
     ) -> ExecutionResult {
         let started = now_unix_s();
         let (mut worst, mut squares, mut samples) = (0.0f64, 0.0, 0usize);
-        let mut previous_t = 0.0;
         let last = plan.waypoints.len() - 1;
+        let result = |arm: &Self, status, message, stopped, tracking| ExecutionResult {
+            protocol: PROTOCOL_VERSION,
+            plan_id: plan.plan_id.clone(),
+            status,
+            message,
+            measured_final_rad: arm.state.clone(),
+            stopped_at_waypoint: stopped,
+            started_unix_s: started,
+            finished_unix_s: now_unix_s(),
+            tracking,
+            replayed: false,
+        };
         for (k, w) in plan.waypoints.iter().enumerate() {
-            if self.model.realtime_factor > 0.0 {
-                let wait = (w.t_s - previous_t) * self.model.realtime_factor;
-                std::thread::sleep(Duration::from_secs_f64(wait.max(0.0)));
+            if k > 0
+                && let Some(fraction) =
+                    self.play_segment(plan.waypoints[k - 1].t_s, w.t_s, cancelled)
+            {
+                // Cancelled inside the segment: hold where the arm is at this control cycle.
+                let from = &plan.waypoints[k - 1].joints_rad;
+                let commanded: Vec<f64> = from
+                    .iter()
+                    .zip(&w.joints_rad)
+                    .map(|(a, b)| a + (b - a) * fraction)
+                    .collect();
+                let measured = self.measure(&commanded, false);
+                self.publish_state(plan, &measured, publish);
+                let message = format!("cancelled between waypoints {} and {k} of {last}", k - 1);
+                let tracking = stats(worst, squares, samples);
+                return result(
+                    self,
+                    ExecutionStatus::Cancelled,
+                    Some(message),
+                    Some(k - 1),
+                    tracking,
+                );
             }
-            previous_t = w.t_s;
-            let measured = if k == last {
-                self.measure(&w.joints_rad, true)
-            } else {
-                self.measure(&w.joints_rad, false)
-            };
+            let measured = self.measure(&w.joints_rad, k == last);
             for (m, c) in measured.iter().zip(&w.joints_rad) {
                 let e = (m - c).abs();
                 worst = worst.max(e);
                 squares += e * e;
             }
             samples += measured.len();
-            self.state = measured.clone();
-            publish(JointState {
-                plan_id: plan.plan_id.clone(),
-                stamp_unix_s: now_unix_s(),
-                names: self.info.joint_names.clone(),
-                position_rad: measured,
-            });
+            self.publish_state(plan, &measured, publish);
             if k < last && cancelled() {
-                return ExecutionResult {
-                    protocol: PROTOCOL_VERSION,
-                    plan_id: plan.plan_id.clone(),
-                    status: ExecutionStatus::Cancelled,
-                    message: Some(format!("cancelled; stopped at waypoint {k} of {last}")),
-                    measured_final_rad: self.state.clone(),
-                    stopped_at_waypoint: Some(k),
-                    started_unix_s: started,
-                    finished_unix_s: now_unix_s(),
-                    tracking: stats(worst, squares, samples),
-                    replayed: false,
-                };
+                let message = format!("cancelled; stopped at waypoint {k} of {last}");
+                let tracking = stats(worst, squares, samples);
+                return result(
+                    self,
+                    ExecutionStatus::Cancelled,
+                    Some(message),
+                    Some(k),
+                    tracking,
+                );
             }
         }
-        ExecutionResult {
-            protocol: PROTOCOL_VERSION,
-            plan_id: plan.plan_id.clone(),
-            status: ExecutionStatus::Succeeded,
-            message: None,
-            measured_final_rad: self.state.clone(),
-            stopped_at_waypoint: Some(last),
-            started_unix_s: started,
-            finished_unix_s: now_unix_s(),
-            tracking: stats(worst, squares, samples),
-            replayed: false,
-        }
+        let tracking = stats(worst, squares, samples);
+        result(self, ExecutionStatus::Succeeded, None, Some(last), tracking)
     }
 
     fn capture(&mut self) -> Result<Capture, CaptureError> {

@@ -91,7 +91,7 @@ fn read_report(dir: &Path) -> Option<Report> {
     serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).ok()?).ok()
 }
 
-fn mission(spec: &str) -> Mission {
+pub(super) fn mission(spec: &str) -> Mission {
     load_mission(&at(spec)).unwrap_or_else(|e| panic!("{spec}: {e:?}"))
 }
 
@@ -104,7 +104,7 @@ fn settings() -> ClientSettings {
 }
 
 /// A runner session connected to `endpoint`, once it sees the agent.
-fn runner_for(m: &Mission, endpoint: &str) -> ZenohExecutor {
+pub(super) fn runner_for(m: &Mission, endpoint: &str) -> ZenohExecutor {
     let session = open(&Endpoints {
         connect: vec![endpoint.to_owned()],
         ..Endpoints::default()
@@ -141,7 +141,7 @@ fn in_process(m: &Mission, realtime: f64) -> (AgentServer, ZenohExecutor, String
     (server, executor, endpoint)
 }
 
-fn plan(m: &Mission, id: &str, from: &[f64], to: &[f64], seconds: f64) -> Plan {
+pub(super) fn plan(m: &Mission, id: &str, from: &[f64], to: &[f64], seconds: f64) -> Plan {
     let steps = 20;
     let waypoints = (0..=steps)
         .map(|k| {
@@ -165,7 +165,7 @@ fn plan(m: &Mission, id: &str, from: &[f64], to: &[f64], seconds: f64) -> Plan {
     }
 }
 
-fn near(m: &Mission) -> Vec<f64> {
+pub(super) fn near(m: &Mission) -> Vec<f64> {
     let mut q = m.start.clone();
     q[1] += 0.3;
     q[2] -= 0.3;

@@ -1,5 +1,6 @@
 //! Integration tests: one binary (every test binary that links Zenoh is large and slow to link).
 
+mod agent_limits;
 mod architecture;
 mod bench;
 mod common;

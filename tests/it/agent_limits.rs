@@ -1,0 +1,205 @@
+//! The agent under hostile or broken input (README, "Dispatch over Zenoh"): no plan can wedge
+//! it, leave it busy, or make it report a state beyond the joint limits.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use cylrun::dispatch::{
+    AgentCore, AgentServer, Driver, Endpoints, ExecutionResult, ExecutionStatus, Executor,
+    JointState, Plan, PlatformInfo, free_loopback_port, now_unix_s, open,
+};
+use cylrun::mission::Mission;
+use cylrun::pipeline::platform_info;
+use cylrun::plan::TimedWaypoint;
+use cylrun::settings::ExecutionSettings;
+use cylrun::sim::SimulatedArm;
+
+use super::dispatch::{mission, near, plan, runner_for};
+
+fn agent(m: &Mission, realtime: f64) -> AgentCore {
+    let model = ExecutionSettings {
+        realtime_factor: realtime,
+        ..m.execution.clone()
+    };
+    AgentCore::new(Box::new(SimulatedArm::new(
+        platform_info(m),
+        m.start.clone(),
+        model,
+    )))
+}
+
+fn message(r: &ExecutionResult) -> &str {
+    r.message.as_deref().unwrap_or("")
+}
+
+#[test]
+fn a_plan_of_1e300_seconds_is_refused_and_the_agent_stays_free() {
+    let m = mission("specs/minimal.yaml");
+    let core = agent(&m, 1.0);
+    for (id, seconds) in [("forever", 1e300), ("a-billion", 1e9)] {
+        let r = core.handle(&plan(&m, id, &m.start, &near(&m), seconds), &mut |_| {});
+        assert_eq!(r.status, ExecutionStatus::Refused, "{r:?}");
+        assert!(message(&r).contains("the limit is 300.0 s"), "{r:?}");
+    }
+    let fine = agent(&m, 0.0).handle(&plan(&m, "fine", &m.start, &near(&m), 1.0), &mut |_| {});
+    assert_eq!(fine.status, ExecutionStatus::Succeeded);
+    let after = core.handle(&plan(&m, "after", &m.start, &near(&m), 0.5), &mut |_| {});
+    assert_eq!(
+        after.status,
+        ExecutionStatus::Succeeded,
+        "not busy: {after:?}"
+    );
+}
+
+/// A driver that fails the way a buggy real one might: it panics.
+struct Panicking(PlatformInfo, Vec<f64>);
+
+impl Driver for Panicking {
+    fn info(&self) -> &PlatformInfo {
+        &self.0
+    }
+    fn state(&self) -> Vec<f64> {
+        self.1.clone()
+    }
+    fn execute(
+        &mut self,
+        _: &Plan,
+        _: &mut dyn FnMut(JointState),
+        _: &dyn Fn() -> bool,
+    ) -> ExecutionResult {
+        panic!("encoder read failed")
+    }
+}
+
+#[test]
+fn a_panicking_driver_fails_its_plan_and_frees_the_slot() {
+    let m = mission("specs/minimal.yaml");
+    let core = AgentCore::new(Box::new(Panicking(platform_info(&m), m.start.clone())));
+    for id in ["first", "second"] {
+        let r = core.handle(&plan(&m, id, &m.start, &near(&m), 1.0), &mut |_| {});
+        assert_eq!(r.status, ExecutionStatus::Failed, "{r:?}");
+        assert!(message(&r).contains("encoder read failed"), "{r:?}");
+    }
+    assert_eq!(core.state(), m.start, "the agent still answers");
+}
+
+#[test]
+fn plans_from_the_future_are_refused() {
+    let m = mission("specs/minimal.yaml");
+    let core = agent(&m, 0.0);
+    for ahead in [1e6, 1e300] {
+        let mut p = plan(&m, "future", &m.start, &near(&m), 1.0);
+        p.created_unix_s = now_unix_s() + ahead;
+        let r = core.handle(&p, &mut |_| {});
+        assert_eq!(r.status, ExecutionStatus::Refused, "{r:?}");
+        assert!(message(&r).contains("in the future"), "{r:?}");
+    }
+}
+
+#[test]
+fn a_different_plan_under_a_known_id_is_a_conflict_and_a_retry_is_not() {
+    let m = mission("specs/minimal.yaml");
+    let core = agent(&m, 0.0);
+    let first = plan(&m, "same-id", &m.start, &near(&m), 1.0);
+    assert_eq!(
+        core.handle(&first, &mut |_| {}).status,
+        ExecutionStatus::Succeeded
+    );
+    let retry = core.handle(&first, &mut |_| {});
+    assert!(retry.replayed && retry.status == ExecutionStatus::Succeeded);
+    let mut other = plan(&m, "same-id", &near(&m), &m.start, 1.0);
+    other.created_unix_s = first.created_unix_s;
+    let r = core.handle(&other, &mut |_| {});
+    assert_eq!(r.status, ExecutionStatus::Conflict, "{r:?}");
+    assert!(message(&r).contains("`same-id`"), "{r:?}");
+}
+
+#[test]
+fn too_many_waypoints_and_too_large_payloads_are_refused_with_the_limit() {
+    let m = mission("specs/minimal.yaml");
+    let mut big = plan(&m, "big", &m.start, &m.start, 1.0);
+    big.waypoints = (0..=100_000)
+        .map(|k| TimedWaypoint {
+            t_s: f64::from(k) * 1e-5,
+            joints_rad: m.start.clone(),
+        })
+        .collect();
+    let r = agent(&m, 0.0).handle(&big, &mut |_| {});
+    assert_eq!(r.status, ExecutionStatus::Refused, "{r:?}");
+    assert!(message(&r).contains("the limit is 100000"), "{r:?}");
+
+    // Over Zenoh, a payload beyond the limit is refused before it is parsed.
+    let info = PlatformInfo {
+        max_payload_bytes: 1024,
+        ..platform_info(&m)
+    };
+    let arm = SimulatedArm::new(info, m.start.clone(), m.execution.clone());
+    let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
+    let session = open(&Endpoints {
+        listen: vec![endpoint.clone()],
+        ..Endpoints::default()
+    })
+    .expect("agent session");
+    let _server = AgentServer::start(session, Arc::new(AgentCore::new(Box::new(arm))), "cylrun")
+        .expect("agent");
+    let mut runner = runner_for(&m, &endpoint);
+    let r = runner
+        .execute(&plan(&m, "payload", &m.start, &near(&m), 1.0))
+        .expect("an answer");
+    assert_eq!(r.status, ExecutionStatus::Refused, "{r:?}");
+    assert!(message(&r).contains("the limit is 1024"), "{r:?}");
+}
+
+#[test]
+fn cancel_stops_motion_between_waypoints() {
+    let m = mission("specs/minimal.yaml");
+    let core = Arc::new(agent(&m, 1.0));
+    // Two waypoints, six seconds apart: only a control-rate check can stop inside the segment.
+    let mut p = plan(&m, "long-segment", &m.start, &near(&m), 6.0);
+    p.waypoints = vec![
+        p.waypoints[0].clone(),
+        p.waypoints[p.waypoints.len() - 1].clone(),
+    ];
+    let canceller = core.clone();
+    let cancel = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(500));
+        canceller.cancel();
+    });
+    let started = Instant::now();
+    let r = core.handle(&p, &mut |_| {});
+    cancel.join().expect("cancel thread");
+    assert_eq!(r.status, ExecutionStatus::Cancelled, "{r:?}");
+    assert_eq!(r.stopped_at_waypoint, Some(0));
+    assert!(
+        started.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        started.elapsed()
+    );
+    let goal = &p.expected_final_rad;
+    let moved = (r.measured_final_rad[1] - m.start[1]).abs();
+    assert!(
+        moved > 0.0 && moved < (goal[1] - m.start[1]).abs() / 2.0,
+        "{r:?}"
+    );
+}
+
+#[test]
+fn measured_states_never_leave_the_joint_limits() {
+    let m = mission("specs/minimal.yaml");
+    let info = platform_info(&m);
+    let core = agent(&m, 0.0);
+    // The start posture has joint2 at its lower limit: tracking noise must not push it below.
+    let mut q = m.start.clone();
+    for i in 0..40 {
+        let r = core.handle(&plan(&m, &format!("no-op-{i}"), &q, &q, 0.5), &mut |_| {});
+        assert_eq!(r.status, ExecutionStatus::Succeeded, "plan {i}: {r:?}");
+        for (j, v) in r.measured_final_rad.iter().enumerate() {
+            assert!(
+                (info.lower_rad[j]..=info.upper_rad[j]).contains(v),
+                "plan {i}: {} = {v}",
+                info.joint_names[j]
+            );
+        }
+        q = r.measured_final_rad;
+    }
+}
