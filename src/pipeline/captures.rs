@@ -6,7 +6,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::dispatch::{
-    CaptureRequest, CaptureResult, CaptureStatus, ExecutionStatus, PROTOCOL_VERSION,
+    CaptureRequest, CaptureResult, CaptureStatus, DispatchFailure, ExecutionStatus,
+    PROTOCOL_VERSION,
 };
 use crate::mission::TargetSource;
 
@@ -44,12 +45,17 @@ impl Runner<'_> {
             {
                 current = m.achieved_joints_rad.clone();
             }
-            let image = if reached {
-                self.capture(posture)
-            } else {
-                Err(SourceFailure::PostureUnreachable {
+            let image = match &motion {
+                _ if reached => self.capture(posture),
+                // The move never reached the platform: a dispatch failure, not perception's.
+                Some(m) if m.achieved_joints_rad.is_empty() => {
+                    Err(SourceFailure::Dispatch(DispatchFailure {
+                        message: m.message.clone().unwrap_or_default(),
+                    }))
+                }
+                _ => Err(SourceFailure::PostureUnreachable {
                     posture: posture.clone(),
-                })
+                }),
             };
             if let Some(m) = motion {
                 self.report.captures.push(m);

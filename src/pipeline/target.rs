@@ -6,8 +6,8 @@ use std::time::Instant;
 use crate::mission::{TargetSource, TargetTask};
 use crate::observe::Target;
 use crate::report::{
-    CavityReport, MotionReport, TargetBase, TargetEvidence, TargetReport, Verified, VisitEnd,
-    target_report,
+    CavityReport, MotionReport, Outcome, SourceFailed, TargetBase, TargetEvidence, TargetReport,
+    Verified, VisitEnd, target_report,
 };
 use crate::verify::{Verification, verify};
 
@@ -63,7 +63,17 @@ impl Runner<'_> {
         let mut target = match target {
             Ok(t) => t,
             Err(why) => {
-                e.source_failure = Some(why.to_string());
+                let outcome = match why {
+                    SourceFailure::Dispatch(_) => Outcome::DispatchFailed,
+                    SourceFailure::Perception(_)
+                    | SourceFailure::PostureUnreachable { .. }
+                    | SourceFailure::NotCaptured { .. }
+                    | SourceFailure::NoCapture => Outcome::PerceptionFailed,
+                };
+                e.source_failure = Some(SourceFailed {
+                    outcome,
+                    reason: why.to_string(),
+                });
                 return None;
             }
         };

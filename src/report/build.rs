@@ -29,9 +29,9 @@ pub fn target_report(e: TargetEvidence) -> TargetReport {
         verification_perceived: None,
         timings_s: timings,
     };
-    if let Some(reason) = e.source_failure {
-        report.outcome = Outcome::PerceptionFailed;
-        report.reason = Some(reason);
+    if let Some(failed) = e.source_failure {
+        report.outcome = failed.outcome;
+        report.reason = Some(failed.reason);
         return report;
     }
     let Some(visit) = e.visit else {

@@ -96,6 +96,15 @@ pub struct Verified {
     pub verify_s: f64,
 }
 
+/// Why a target has no source, and the outcome that makes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SourceFailed {
+    /// `perception_failed`, or `dispatch_failed` when the capture never reached the platform.
+    pub outcome: super::types::Outcome,
+    /// What happened.
+    pub reason: String,
+}
+
 /// Everything the pipeline learned about one target.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TargetEvidence {
@@ -111,8 +120,9 @@ pub struct TargetEvidence {
     pub measured_start_rad: Vec<f64>,
     /// What perception made of the survey image.
     pub perception: Option<PerceptionRecord>,
-    /// Why there is no target to visit (perception or capture failed).
-    pub source_failure: Option<String>,
+    /// Why there is no target to visit: perception failed, or the image never came (a
+    /// dispatch failure).
+    pub source_failure: Option<SourceFailed>,
     /// The visit the report shows: the last one that counts.
     pub visit: Option<Visit>,
     /// Visits made and then set aside (a second look that could not solve from close): their

@@ -16,7 +16,7 @@ mod write;
 
 pub use build::{summarize, target_report};
 pub use candidate::CandidateReport;
-pub use evidence::{TargetEvidence, Verified, Visit, VisitEnd};
+pub use evidence::{SourceFailed, TargetEvidence, Verified, Visit, VisitEnd};
 pub use html::render_html;
 pub use perception::PerceptionRecord;
 pub use planning::{PlanStatus, PlanningRecord};

@@ -453,3 +453,48 @@ fn authentication_and_access_control_come_from_the_zenoh_configuration() {
         stderr(&refused)
     );
 }
+
+#[test]
+fn the_shipped_acl_lets_the_runner_capture_and_a_denied_capture_is_a_dispatch_failure() {
+    let agent = spawn_agent(&[
+        "--realtime",
+        "0",
+        "--camera-scene",
+        "specs/astm_bottom.yaml",
+        "--zenoh-config",
+        "robots/zenoh/agent.json5",
+    ]);
+    let run_as = |identity: &str, dir: &Path| {
+        run_bounded(
+            &[
+                "specs/astm_bottom.yaml",
+                "--connect",
+                &agent.endpoint,
+                "--zenoh-config",
+                &format!("robots/zenoh/{identity}.json5"),
+                "--out",
+                &dir.display().to_string(),
+            ],
+            Duration::from_secs(180),
+        )
+    };
+    // The runner identity may query `capture`: the perception-driven main job runs 5/5.
+    let dir = scratch("dispatch-acl-runner");
+    let runner = run_as("runner", &dir);
+    assert_exit(&runner, 0);
+    assert_eq!(read_report(&dir).expect("report").summary.succeeded, 5);
+    // The observer's queries are denied: no image ever comes, and that is the platform's
+    // failure (exit 3, `dispatch_failed`), not perception's.
+    let dir = scratch("dispatch-acl-observer");
+    let observer = run_as("observer", &dir);
+    assert_exit(&observer, 3);
+    let report = read_report(&dir).expect("report");
+    assert!(
+        report
+            .targets
+            .iter()
+            .all(|t| t.outcome == Outcome::DispatchFailed),
+        "{:?}",
+        report.targets.iter().map(|t| t.outcome).collect::<Vec<_>>()
+    );
+}
