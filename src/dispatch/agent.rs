@@ -33,9 +33,14 @@ impl Drop for Slot<'_> {
     }
 }
 
-/// SHA-256 of a plan's JSON, hex: what makes two plans under one id the same plan.
+/// SHA-256 of a plan's content, hex: what makes two plans under one id the same plan. The
+/// creation time is left out: a client that rebuilds the same plan for a retry stamps it anew.
 fn digest(plan: &Plan) -> String {
-    let bytes = serde_json::to_vec(plan).unwrap_or_default();
+    let content = Plan {
+        created_unix_s: 0.0,
+        ..plan.clone()
+    };
+    let bytes = serde_json::to_vec(&content).unwrap_or_default();
     sha2::Sha256::digest(&bytes)
         .iter()
         .map(|b| format!("{b:02x}"))

@@ -107,6 +107,12 @@ fn a_different_plan_under_a_known_id_is_a_conflict_and_a_retry_is_not() {
     );
     let retry = core.handle(&first, &mut |_| {});
     assert!(retry.replayed && retry.status == ExecutionStatus::Succeeded);
+    // A client that rebuilds the same plan for its retry stamps it anew: still a retry.
+    let rebuilt = Plan {
+        created_unix_s: first.created_unix_s + 1.0,
+        ..first.clone()
+    };
+    assert!(core.handle(&rebuilt, &mut |_| {}).replayed);
     let mut other = plan(&m, "same-id", &near(&m), &m.start, 1.0);
     other.created_unix_s = first.created_unix_s;
     let r = core.handle(&other, &mut |_| {});
