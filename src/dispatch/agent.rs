@@ -70,7 +70,7 @@ impl AgentCore {
         self.driver.lock().map(|d| d.state()).unwrap_or_default()
     }
 
-    /// Asks the running plan to stop at its next waypoint.
+    /// Asks the running plan to stop (the driver holds within one control period).
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::SeqCst);
     }

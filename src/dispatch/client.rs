@@ -88,7 +88,7 @@ impl ZenohExecutor {
         })
     }
 
-    /// Asks the agent to stop the running plan at its next waypoint.
+    /// Asks the agent to stop the running plan (within one control period of its driver).
     ///
     /// # Errors
     /// A [`DispatchFailure`] with Zenoh's message.

@@ -6,7 +6,7 @@
 //! |---|---|---|
 //! | `<prefix>/<platform>/execute` | queryable | request [`Plan`](super::Plan), reply [`ExecutionResult`](super::ExecutionResult) |
 //! | `<prefix>/<platform>/joint_states` | publication | [`JointState`](super::JointState) while moving |
-//! | `<prefix>/<platform>/cancel` | subscription | any payload: stop at the next waypoint |
+//! | `<prefix>/<platform>/cancel` | subscription | any payload: stop within a control period |
 //! | `<prefix>/<platform>/agent` | liveliness token | present while the agent serves |
 //! | `<prefix>/<platform>/capture` | queryable | request [`CaptureRequest`](super::CaptureRequest), reply [`CaptureResult`](super::CaptureResult) |
 //!
