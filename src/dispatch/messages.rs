@@ -49,7 +49,8 @@ pub enum ExecutionStatus {
     Refused,
     /// Another plan is executing; nothing moved.
     Busy,
-    /// Cancelled: motion stopped at a waypoint (see `stopped_at_waypoint`).
+    /// Cancelled: motion held within one control period; `stopped_at_waypoint` is the last
+    /// waypoint reached.
     Cancelled,
     /// The driver failed during execution.
     Failed,

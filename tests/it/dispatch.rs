@@ -370,16 +370,34 @@ fn one_plan_at_a_time_and_cancel_stops_at_a_waypoint() {
         "{:?}",
         result.message
     );
+    // The arm holds within one control period of the cancel: on the segment after the last
+    // waypoint it reached, not back at that waypoint.
     let stopped = result.stopped_at_waypoint.expect("waypoint");
     assert!(stopped < long.waypoints.len() - 1);
-    let at = &long.waypoints[stopped].joints_rad;
-    let gap = result
-        .measured_final_rad
-        .iter()
-        .zip(at)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let gap = distance_to_segment(
+        &result.measured_final_rad,
+        &long.waypoints[stopped].joints_rad,
+        &long.waypoints[stopped + 1].joints_rad,
+    );
     assert!(gap < 0.01, "stopped where it says ({gap})");
+}
+
+/// Euclidean distance from `q` to the joint-space segment `a`–`b`.
+fn distance_to_segment(q: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    let ab: Vec<f64> = a.iter().zip(b).map(|(a, b)| b - a).collect();
+    let aq: Vec<f64> = a.iter().zip(q).map(|(a, q)| q - a).collect();
+    let length2: f64 = ab.iter().map(|d| d * d).sum();
+    let along: f64 = ab.iter().zip(&aq).map(|(d, e)| d * e).sum();
+    let t = if length2 > 0.0 {
+        (along / length2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    aq.iter()
+        .zip(&ab)
+        .map(|(e, d)| (e - t * d).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 #[test]
