@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::generate::Configuration;
 use super::strategies::{Context, Strategy, propose};
 use crate::collision::CollisionWorld;
-use crate::dispatch::{AgentCore, ExecutionStatus, Executor};
+use crate::dispatch::{AgentCore, ExecutionStatus, Executor, check_execution};
 use crate::mission::{Cavity, TargetSource, TargetTask};
 use crate::pipeline::{
     PlanningProblem, plan_candidates, plan_message, platform_info, tube_obstacle,
@@ -211,7 +211,12 @@ pub fn run_trial(
     record.execute_s = execute_started.elapsed().as_secs_f64();
     record.executed_rank = Some(rank);
     let measured = match result {
-        Ok(r) if r.status == ExecutionStatus::Succeeded => r.measured_final_rad,
+        Ok(r)
+            if r.status == ExecutionStatus::Succeeded
+                && check_execution(&plan, &r, &mission.robot.chain).is_ok() =>
+        {
+            r.measured_final_rad
+        }
         _ => {
             record.stage = Stage::ExecutionRefused;
             record.total_s = started.elapsed().as_secs_f64();
@@ -219,7 +224,7 @@ pub fn run_trial(
         }
     };
     let verify_started = Instant::now();
-    let v = verify(
+    let verified = verify(
         &mission.robot.chain,
         &mission.robot.tip_from_camera,
         &mission.robot.intrinsics,
@@ -228,6 +233,12 @@ pub fn run_trial(
         &measured,
         &ctx.base_from_world,
     );
+    // A checked reply's state has one finite value per joint: this never refuses.
+    let Ok(v) = verified else {
+        record.stage = Stage::ExecutionRefused;
+        record.total_s = started.elapsed().as_secs_f64();
+        return record;
+    };
     record.target_base = Some((target.opening.into(), target.axis.into_inner().into()));
     record.verify_s = verify_started.elapsed().as_secs_f64();
     record.stage = if v.success {

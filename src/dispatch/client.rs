@@ -134,11 +134,22 @@ impl ZenohExecutor {
             match replies.recv_timeout(Duration::from_millis(50)) {
                 Ok(Some(reply)) => {
                     return match reply.result() {
-                        Ok(sample) => serde_json::from_slice(&sample.payload().to_bytes())
-                            .map(Some)
-                            .map_err(|e| DispatchFailure {
-                                message: format!("unreadable answer from {key}: {e}"),
-                            }),
+                        Ok(sample) => {
+                            let bytes = sample.payload().to_bytes();
+                            let mut json = serde_json::Deserializer::from_slice(&bytes);
+                            serde_path_to_error::deserialize(&mut json)
+                                .map(Some)
+                                .map_err(|e| DispatchFailure {
+                                    message: format!(
+                                        "unreadable answer from {key} at `{}`: {}",
+                                        e.path(),
+                                        e.inner()
+                                    ),
+                                })
+                        }
+                        // Zenoh answers a query that timed out with this error reply: no
+                        // answer, to be retried like a channel that closed unanswered.
+                        Err(err) if err.payload().to_bytes().as_ref() == b"Timeout" => Ok(None),
                         Err(err) => Err(DispatchFailure {
                             message: format!(
                                 "{key} answered an error: {}",
@@ -192,7 +203,11 @@ impl Executor for ZenohExecutor {
     }
 
     fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
-        let timeout = Duration::from_secs_f64(plan.duration_s()) + self.settings.query_timeout;
+        let duration =
+            Duration::try_from_secs_f64(plan.duration_s()).map_err(|e| DispatchFailure {
+                message: format!("plan {} has no usable duration: {e}", plan.plan_id),
+            })?;
+        let timeout = duration.saturating_add(self.settings.query_timeout);
         let key = self.keys.execute();
         self.request(&key, plan, timeout)?
             .ok_or_else(|| DispatchFailure {

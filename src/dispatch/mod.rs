@@ -9,6 +9,7 @@ mod client;
 mod connect;
 mod driver;
 mod messages;
+mod reply;
 mod runner;
 mod serve;
 mod transport;
@@ -24,6 +25,7 @@ pub use driver::{CaptureError, Driver};
 pub use messages::{
     ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, TrackingStats, now_unix_s,
 };
+pub use reply::{MEASURED_LIMIT_TOLERANCE_RAD, ReplyError, check_capture, check_execution};
 pub use runner::{DispatchFailure, Executor};
 pub use serve::AgentServer;
 pub use transport::{Endpoints, Keys, TransportError, free_loopback_port, open, session_config};

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use crate::dispatch::{
     CaptureRequest, CaptureResult, CaptureStatus, DispatchFailure, ExecutionStatus,
-    PROTOCOL_VERSION,
+    PROTOCOL_VERSION, check_capture,
 };
 use crate::mission::TargetSource;
 
@@ -111,6 +111,15 @@ impl Runner<'_> {
             request_id: format!("{}-capture-{label}", self.run_id),
         };
         let c = self.executor.capture(&request)?;
+        let robot = &self.mission.robot;
+        check_capture(&request, &c, &robot.chain, &robot.intrinsics).map_err(|e| {
+            SourceFailure::Dispatch(DispatchFailure {
+                message: format!(
+                    "the platform's capture {} is unusable: {e}",
+                    request.request_id
+                ),
+            })
+        })?;
         if c.status == CaptureStatus::Captured {
             Ok(c)
         } else {

@@ -1,7 +1,9 @@
 //! Motion between the stages: a timed path becomes a plan message, goes to the platform, and
 //! comes back as a motion record with the measured state.
 
-use crate::dispatch::{DispatchFailure, ExecutionStatus, PROTOCOL_VERSION, Plan, now_unix_s};
+use crate::dispatch::{
+    DispatchFailure, ExecutionStatus, PROTOCOL_VERSION, Plan, check_execution, now_unix_s,
+};
 use crate::mission::Mission;
 use crate::plan::{PlannedPath, plan_motion};
 use crate::report::MotionReport;
@@ -23,6 +25,12 @@ impl Runner<'_> {
         plan: &Plan,
     ) -> Result<MotionReport, DispatchFailure> {
         let result = self.executor.execute(plan)?;
+        check_execution(plan, &result, &self.mission.robot.chain).map_err(|e| DispatchFailure {
+            message: format!(
+                "the platform's answer to plan {} is unusable: {e}",
+                plan.plan_id
+            ),
+        })?;
         Ok(MotionReport {
             rank,
             plan_id: plan.plan_id.clone(),

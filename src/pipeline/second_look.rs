@@ -6,12 +6,11 @@ use std::time::Instant;
 
 use crate::mission::TargetTask;
 use crate::observe::Target;
-use crate::report::{
-    LookDecision, MotionReport, PerceptionRecord, SecondLook, TargetBase, Visit, VisitEnd,
-};
+use crate::report::{LookDecision, MotionReport, PerceptionRecord, SecondLook, Visit, VisitEnd};
 
 use super::run::{Event, Runner};
 use super::source::{ImageFolder, Resolved, from_capture};
+use super::target::base_of;
 use super::world::tube_obstacle;
 
 /// What the second look made of the first view.
@@ -36,10 +35,9 @@ pub(super) enum LookNext {
         /// The visit that did not reach a view.
         set_aside: Option<Visit>,
     },
-    /// The arm was sent to a new view of the closer estimate (it may have failed).
+    /// The arm was sent to a new view of the closer estimate (it may have failed); the visit
+    /// records the target it was solved for.
     Moved {
-        /// The closer estimate.
-        closer: Target,
         /// The new visit.
         visit: Visit,
     },
@@ -47,7 +45,8 @@ pub(super) enum LookNext {
 
 impl Runner<'_> {
     /// Captures at the first view (`approach`), perceives the opening from close, and stays,
-    /// re-solves or moves. `survey` is the first estimate's perception record.
+    /// re-solves or moves. `first` is the target the first view was solved for, `survey` the
+    /// first estimate's perception record.
     pub(super) fn second_look(
         &mut self,
         task: &TargetTask,
@@ -85,16 +84,14 @@ impl Runner<'_> {
         };
         let (closer, perception) = (resolved.target, resolved.record.unwrap_or_else(bare));
         let mut record = SecondLook {
-            first_target: TargetBase {
-                opening_m: first.opening.into(),
-                axis: first.axis.into_inner().into(),
-            },
+            first_target: base_of(first),
             approach,
             perception,
             opening_shift_m: None,
             axis_turn_rad: None,
             axis_from_first_estimate: false,
             decision: LookDecision::KeptFirst,
+            check: None,
             note: None,
         };
         let closer = match closer {
@@ -121,6 +118,11 @@ impl Runner<'_> {
         } else {
             closer
         };
+        // The camera-side check the search applies from this start (graph::compile), so the
+        // stay check, a stay's verification and a re-solve all use the same target.
+        let robot = &self.mission.robot;
+        let camera = crate::observe::camera_fk(&robot.chain, &q, &robot.tip_from_camera);
+        let closer = closer.facing(&camera.translation.vector);
         record.opening_shift_m = Some((closer.opening - first.opening).norm());
         record.axis_turn_rad = Some(closer.axis.angle(&first.axis));
         if task.collide {
@@ -130,12 +132,23 @@ impl Runner<'_> {
         }
         // Stay only with margin: a view at the edge of the region for the closer estimate is
         // re-solved toward its centre.
-        let here = self.check(task, &closer, &q);
+        let here = match self.check(task, &closer, &q) {
+            Ok(v) => v,
+            Err(why) => {
+                record.note = Some(why.to_string());
+                return Look {
+                    record,
+                    capture_s,
+                    next: LookNext::KeepFirst,
+                };
+            }
+        };
         let c = &task.constraints;
-        if here.success
+        let stay = here.success
             && here.axis_error_rad <= 0.5 * c.axis_max_rad
-            && here.lateral_error_m <= 0.5 * c.lateral_max_m
-        {
+            && here.lateral_error_m <= 0.5 * c.lateral_max_m;
+        record.check = Some(here);
+        if stay {
             record.decision = LookDecision::Stayed;
             return Look {
                 record,
@@ -150,12 +163,12 @@ impl Runner<'_> {
         let next = match &visit.end {
             VisitEnd::Executed(_) => {
                 record.decision = LookDecision::Moved;
-                LookNext::Moved { closer, visit }
+                LookNext::Moved { visit }
             }
             VisitEnd::DispatchFailed { reason } | VisitEnd::ExecutionFailed { reason, .. } => {
                 record.decision = LookDecision::Moved;
                 record.note = Some(reason.clone());
-                LookNext::Moved { closer, visit }
+                LookNext::Moved { visit }
             }
             VisitEnd::NoFeasibleView { .. } | VisitEnd::PlanningFailed { .. } => {
                 // The arm still sits at the first view: verify it there against the closer

@@ -9,6 +9,7 @@ use crate::report::{
     CavityReport, MotionReport, Outcome, SourceFailed, TargetBase, TargetEvidence, TargetReport,
     Verified, VisitEnd, target_report,
 };
+use crate::robot::JointStateError;
 use crate::verify::{Verification, verify};
 
 use super::run::{Event, Runner};
@@ -60,7 +61,7 @@ impl Runner<'_> {
         measured: &[f64],
         e: &mut TargetEvidence,
     ) -> Option<Vec<f64>> {
-        let mut target = match target {
+        let target = match target {
             Ok(t) => t,
             Err(why) => {
                 let outcome = match why {
@@ -77,12 +78,15 @@ impl Runner<'_> {
                 return None;
             }
         };
-        let first = self.visit(task, target.clone(), measured);
+        let first = self.visit(task, target, measured);
         let VisitEnd::Executed(approach) = &first.end else {
             let end = first.end_state();
             e.visit = Some(first);
             return end;
         };
+        // From here on the target is the one the search used (after its camera-side check):
+        // what the view was solved for is what it is verified against.
+        let mut target = target_of(task, &first.target);
         let mut motion = approach.clone();
         let second_look = matches!(
             task.source,
@@ -104,7 +108,7 @@ impl Runner<'_> {
                     e.visit = Some(first);
                     e.set_aside.extend(set_aside);
                 }
-                LookNext::Moved { closer, visit } => {
+                LookNext::Moved { visit } => {
                     e.set_aside.push(first);
                     let VisitEnd::Executed(moved) = &visit.end else {
                         let end = visit.end_state();
@@ -112,18 +116,24 @@ impl Runner<'_> {
                         return end;
                     };
                     motion = moved.clone();
-                    target = closer;
+                    target = target_of(task, &visit.target);
                     e.visit = Some(visit);
                 }
             }
         }
         let end = Some(motion.achieved_joints_rad.clone());
-        e.verified = Some(self.verify(task, &target, &motion));
+        e.verified = self.verify(task, &target, &motion).ok();
         end
     }
 
-    /// The verification at joint values `q` against `target`.
-    pub(super) fn check(&self, task: &TargetTask, target: &Target, q: &[f64]) -> Verification {
+    /// The verification at joint values `q` against `target` (refused for a joint vector that
+    /// is not one of this robot; replies are checked before, so only a bug gets here).
+    pub(super) fn check(
+        &self,
+        task: &TargetTask,
+        target: &Target,
+        q: &[f64],
+    ) -> Result<Verification, JointStateError> {
         let robot = &self.mission.robot;
         verify(
             &robot.chain,
@@ -136,30 +146,45 @@ impl Runner<'_> {
         )
     }
 
-    /// Verifies the measured end state of `motion`: against the truth when the simulation knows
-    /// it (axis sign as the robot saw it), else against `target`.
-    fn verify(&mut self, task: &TargetTask, target: &Target, motion: &MotionReport) -> Verified {
+    /// Verifies the measured end state of `motion`: against the truth as given when the
+    /// simulation knows it (its axis points into the cavity: a camera on the closed side fails),
+    /// else against `target`, the target the view was solved for.
+    fn verify(
+        &mut self,
+        task: &TargetTask,
+        target: &Target,
+        motion: &MotionReport,
+    ) -> Result<Verified, JointStateError> {
         (self.progress)(Event::Stage("verify"));
         let started = Instant::now();
         let q = &motion.achieved_joints_rad;
         let truth = task
             .truth
-            .and_then(|_| task.true_target())
-            .map(|t| t.facing(&self.camera_at(q)));
-        let verification = self.check(task, truth.as_ref().unwrap_or(target), q);
-        let perceived = truth.is_some().then(|| self.check(task, target, q));
-        Verified {
+            .map(|(opening, axis)| task.target_at(opening, axis));
+        let verification = self.check(task, truth.as_ref().unwrap_or(target), q)?;
+        let perceived = match truth {
+            Some(_) => Some(self.check(task, target, q)?),
+            None => None,
+        };
+        Ok(Verified {
+            target: base_of(target),
             verification,
             perceived,
             verify_s: started.elapsed().as_secs_f64(),
-        }
+        })
     }
+}
 
-    /// The camera's position at joint values `q`.
-    fn camera_at(&self, q: &[f64]) -> nalgebra::Vector3<f64> {
-        let robot = &self.mission.robot;
-        crate::observe::camera_fk(&robot.chain, q, &robot.tip_from_camera)
-            .translation
-            .vector
+/// The target `task` at a pose the report records.
+pub(super) fn target_of(task: &TargetTask, base: &TargetBase) -> Target {
+    let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::from(base.axis));
+    task.target_at(base.opening_m.into(), axis)
+}
+
+/// A target's opening and axis as the report records them.
+pub(super) fn base_of(target: &Target) -> TargetBase {
+    TargetBase {
+        opening_m: target.opening.into(),
+        axis: target.axis.into_inner().into(),
     }
 }

@@ -91,6 +91,7 @@ fn verdict(report: &mut TargetReport, verified: Verified) -> (Outcome, Option<St
             Some("the measured state is outside the observation region".to_owned()),
         )
     };
+    report.target_base = verified.target;
     report.verification = Some(v);
     report.verification_perceived = verified.perceived;
     result

@@ -87,10 +87,12 @@ impl VisitEnd {
 /// The verification of an executed view.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Verified {
-    /// Against the truth when the simulation knows it, else against the target the view was
-    /// solved for.
+    /// The target the view was solved and verified for: the search's (after its camera-side
+    /// check), or the closer estimate a second look stayed with. The report's `target_base`.
+    pub target: TargetBase,
+    /// Against the truth as given when the simulation knows it, else against `target`.
     pub verification: Verification,
-    /// Against the target the view was solved for, when `verification` is against the truth.
+    /// Against `target`, when `verification` is against the truth.
     pub perceived: Option<Verification>,
     /// Time spent, s.
     pub verify_s: f64,

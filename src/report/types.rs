@@ -240,7 +240,8 @@ pub enum LookDecision {
 /// Coarse to fine: the first view's capture and what followed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SecondLook {
-    /// The target as first estimated.
+    /// The survey estimate the first view was solved for (after the search's camera-side
+    /// check).
     pub first_target: TargetBase,
     /// The motion to the first view, planned against the first estimate.
     pub approach: MotionReport,
@@ -257,6 +258,11 @@ pub struct SecondLook {
     pub axis_from_first_estimate: bool,
     /// What was done.
     pub decision: LookDecision,
+    /// The first view's measured state (`approach`) verified against the closer estimate (the
+    /// report's `target_base`): a stay needs success with half the axis and lateral tolerances
+    /// to spare; anything else re-solves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub check: Option<crate::verify::Verification>,
     /// Why, when the closer estimate could not be used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
@@ -274,9 +280,12 @@ pub struct TargetReport {
     pub reason: Option<String>,
     /// Dimensions.
     pub cavity: CavityReport,
-    /// The target in the base frame, as the robot knew it (given, or perceived).
+    /// The target in the base frame the final view was solved and verified for: given or
+    /// perceived, after the search's camera-side check (the closer estimate when a second look
+    /// stayed); `verification_perceived` (or `verification` without a truth) is against it.
     pub target_base: TargetBase,
-    /// Simulation only: where the target really is; the verification is against it.
+    /// Simulation only: where the target really is, its axis into the cavity; `verification` is
+    /// against it as given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub truth_base: Option<TargetBase>,
     /// How the target was perceived, when it was.
@@ -307,7 +316,7 @@ pub struct TargetReport {
     /// Verification from the measured state (against the truth when the simulation knows it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verification: Option<Verification>,
-    /// With a truth: the verification against the perceived target (what the robot believed).
+    /// With a truth: the verification against `target_base` (what the robot believed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verification_perceived: Option<Verification>,
     /// Time per stage.

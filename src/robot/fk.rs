@@ -29,8 +29,10 @@ pub fn fk_frames(chain: &Chain, q: &[f64], frames: &mut [Iso]) {
     }
 }
 
-/// The tip link in the base frame at `q`.
+/// The tip link in the base frame at `q`, one value per joint (the search's own vectors; a
+/// vector from outside goes through [`fk_tip_checked`](super::fk_tip_checked)).
 pub fn fk_tip(chain: &Chain, q: &[f64]) -> Iso {
+    debug_assert_eq!(q.len(), chain.dof(), "one joint value per joint");
     let mut pose = Iso::identity();
     for (joint, &v) in chain.joints.iter().zip(q) {
         pose *= joint_local(joint, v);

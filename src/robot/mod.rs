@@ -8,10 +8,12 @@ mod camera;
 mod chain;
 mod fk;
 mod model;
+mod state;
 mod urdf;
 
 pub use camera::Intrinsics;
 pub use chain::{Body, Chain, Iso, Joint, Shape};
 pub use fk::{FkCache, fk_frames, fk_tip, jacobian, joint_local};
 pub use model::RobotModel;
+pub use state::{JointStateError, fk_tip_checked};
 pub use urdf::{UrdfError, chain_from_str, iso_from_pose, load_chain};

@@ -4,10 +4,10 @@ use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::observe::{
-    Constraints, Target, aperture_test, bottom_sample, camera_fk, gaze_error, observation_geometry,
+    Constraints, Target, aperture_test, bottom_sample, gaze_error, observation_geometry,
     visibility_closed_form, visibility_sampled,
 };
-use crate::robot::{Chain, Intrinsics, Iso};
+use crate::robot::{Chain, Intrinsics, Iso, JointStateError, fk_tip_checked};
 
 /// The verification of one achieved state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -75,6 +75,10 @@ pub fn bottom_samples(
 }
 
 /// Verifies the state `measured`.
+///
+/// # Errors
+/// A joint vector of the wrong length or with a non-finite value is refused, never zipped
+/// short.
 pub fn verify(
     chain: &Chain,
     tip_from_camera: &Iso,
@@ -83,8 +87,8 @@ pub fn verify(
     constraints: &Constraints,
     measured: &[f64],
     base_from_world: &Iso,
-) -> Verification {
-    let camera = camera_fk(chain, measured, tip_from_camera);
+) -> Result<Verification, JointStateError> {
+    let camera = fk_tip_checked(chain, measured)? * tip_from_camera;
     let g = observation_geometry(&camera, target);
     let c = constraints;
     let centre = camera.translation.vector;
@@ -97,7 +101,7 @@ pub fn verify(
         .count();
     let in_region = c.contains(&g);
     let nominal = nominal_view(target, c.standoff_desired_m, base_from_world);
-    Verification {
+    Ok(Verification {
         axis_error_rad: g.axis_error,
         lateral_error_m: g.lateral_error,
         axial_distance_m: g.axial_distance,
@@ -109,7 +113,7 @@ pub fn verify(
         success: in_region && visibility >= c.visibility_min,
         position_error_m: (centre - nominal.translation.vector).norm(),
         angular_error_rad: (nominal.rotation.inverse() * camera.rotation).angle(),
-    }
+    })
 }
 
 #[cfg(test)]

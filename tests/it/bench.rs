@@ -83,7 +83,8 @@ fn every_strategy_runs_through_the_shared_pipeline_and_every_success_is_verified
             &m.defaults,
             q,
             &m.platform.world_from_base.inverse(),
-        );
+        )
+        .expect("one value per joint");
         assert!(v.success, "{} {:?}: {v:?}", r.configuration, r.strategy);
         assert_eq!(Some(v.visibility), r.visibility);
     }

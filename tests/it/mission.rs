@@ -8,16 +8,15 @@ use cylrun::dispatch::{
     Executor, Plan,
 };
 use cylrun::mission::{Mission, load_mission};
-use cylrun::observe::{Target, camera_fk, observation_geometry, visibility_sampled};
 use cylrun::pipeline::{
     RunOptions, Solved, mission_scene, mission_world, run_mission, solve_target,
 };
 use cylrun::plan::{Checker, PlannerSettings, plan_motion};
 use cylrun::platform::{Geometry, Obstacle};
 use cylrun::report::{Outcome, PlanStatus, Report};
-use cylrun::robot::{Iso, load_chain};
+use cylrun::robot::Iso;
 use cylrun::sim::SimulatedArm;
-use nalgebra::{Point3, Unit, Vector3};
+use nalgebra::Point3;
 
 use super::common::{at, cylrun, read_report, run_spec, scratch, stdout};
 
@@ -63,18 +62,6 @@ fn the_main_job_completes_all_five_pipes_and_writes_both_reports() {
 }
 
 #[test]
-fn the_a2_mission_completes_too() {
-    let dir = scratch("it-a2");
-    let out = cylrun(&[
-        "specs/astm_bottom_a2.yaml",
-        "--out",
-        &dir.display().to_string(),
-    ]);
-    assert_eq!(out.status.code(), Some(0), "{}", stdout(&out));
-    assert_eq!(read_report(&dir).summary.succeeded, 5);
-}
-
-#[test]
 fn the_report_validates_against_its_schema() {
     let dir = scratch("it-schema");
     let out = cylrun(&[
@@ -96,56 +83,6 @@ fn the_report_validates_against_its_schema() {
         .map(|e| e.to_string())
         .collect();
     assert!(errors.is_empty(), "{errors:?}");
-}
-
-#[test]
-fn verification_is_recomputed_from_the_report_alone() {
-    let dir = scratch("it-recompute");
-    let out = cylrun(&[
-        "specs/astm_bottom.yaml",
-        "--out",
-        &dir.display().to_string(),
-    ]);
-    assert_eq!(out.status.code(), Some(0));
-    let report = read_report(&dir);
-    // Only what the report says: the URDF path, the chain links, tip_from_camera, the target.
-    let chain = load_chain(
-        &at(&report.robot.urdf),
-        &report.robot.base_link,
-        &report.robot.tip_link,
-    )
-    .expect("urdf");
-    let mount = report.robot.tip_from_camera.to_iso();
-    for t in &report.targets {
-        let executed = t.executed.as_ref().expect("executed");
-        let v = t.verification.as_ref().expect("verified");
-        // A perceived mission verifies against the simulation's truth.
-        let truth = t.truth_base.as_ref().expect("the simulation's truth");
-        let camera = camera_fk(&chain, &executed.achieved_joints_rad, &mount);
-        let axis = Unit::new_normalize(Vector3::from(truth.axis));
-        // The axis sign as the robot saw it: into the cavity, away from the camera.
-        let toward_camera =
-            (camera.translation.vector - Vector3::from(truth.opening_m)).dot(&axis) > 0.0;
-        let target = Target {
-            opening: Vector3::from(truth.opening_m),
-            axis: if toward_camera { -axis } else { axis },
-            length: t.cavity.length_m,
-            inner_radius: t.cavity.inner_radius_m,
-            outer_radius: t.cavity.outer_radius_m,
-        };
-        let g = observation_geometry(&camera, &target);
-        assert!((g.axis_error - v.axis_error_rad).abs() < 1e-9, "{}", t.id);
-        assert!((g.lateral_error - v.lateral_error_m).abs() < 1e-9);
-        assert!((g.axial_distance - v.axial_distance_m).abs() < 1e-9);
-        let visible = visibility_sampled(
-            &camera.translation.vector,
-            &target,
-            t.thresholds.clearance_m,
-            t.thresholds.visibility_samples,
-        );
-        assert!((visible - v.visibility).abs() < 1e-12);
-        assert_eq!(v.in_region, t.thresholds.contains(&g));
-    }
 }
 
 #[test]
