@@ -36,8 +36,7 @@ bench:
   image_fraction: 0.5
   cavity: { inner_diameter: 50 mm, outer_diameter: 60 mm, length: 55 mm }
   view_samples: 24
-  ik_restarts: 500
-  ik_time_budget_s: 0.005
+  ik_restarts: 80                # the only limit: no wall clock (≈ what 5 ms bought here)
   ik_tolerance: 1.0e-5
   oracle_seeds: 512
   cylrun_global_seeds: 8

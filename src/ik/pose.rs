@@ -14,8 +14,9 @@ use crate::robot::{Chain, Iso, fk_frames, jacobian};
 pub struct IkSettings {
     /// Random restarts after the first attempt from the seed.
     pub restarts: u32,
-    /// Wall-clock budget, s.
-    pub time_budget_s: f64,
+    /// Wall-clock budget, s: a safety net that makes results depend on the machine's speed;
+    /// off by default, so the restart count is the only limit and results are reproducible.
+    pub time_budget_s: Option<f64>,
     /// Position tolerance, m; rotation tolerance, rad, is the same number.
     pub tolerance: f64,
     /// Iterations per attempt.
@@ -25,8 +26,8 @@ pub struct IkSettings {
 impl Default for IkSettings {
     fn default() -> Self {
         Self {
-            restarts: 500,
-            time_budget_s: 0.005,
+            restarts: 80,
+            time_budget_s: None,
             tolerance: 1e-5,
             iterations: 100,
         }
@@ -159,7 +160,10 @@ pub fn solve_pose(
         if better {
             best = Some(result);
         }
-        if converged || started.elapsed().as_secs_f64() > settings.time_budget_s {
+        let out_of_time = settings
+            .time_budget_s
+            .is_some_and(|budget| started.elapsed().as_secs_f64() > budget);
+        if converged || out_of_time {
             break;
         }
     }
@@ -193,7 +197,7 @@ mod tests {
         let chain = piper();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         let settings = IkSettings {
-            time_budget_s: 1.0,
+            time_budget_s: Some(1.0),
             ..IkSettings::default()
         };
         let seed = vec![0.0, 1.2, -1.0, 0.0, 0.5, 0.0];

@@ -3,8 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Ellipse, EllipseGeometry, Inputs, Pose, binary, body, body_cues, conic_hypotheses,
-    ellipse_geometry, find_rim, fit_ellipse, hypotheses, image_axis, side_lines,
+    Ellipse, EllipseGeometry, Inputs, MIN_RIM_EDGES, Pose, binary, body, body_cues,
+    conic_hypotheses, ellipse_geometry, find_rim, fit_ellipse, hypotheses, image_axis, side_lines,
 };
 use crate::robot::Intrinsics;
 use crate::settings::{PerceptionSettings, PoseModel};
@@ -87,7 +87,7 @@ pub struct Estimate {
     /// Q_side of the line pair (0 without one).
     pub side_quality: f64,
     /// Confidence in [0, 1]: ellipse score × score margin between the hypotheses, halved for a
-    /// near-frontal view.
+    /// near-frontal view, halved again when the mask boundary stood in for the rim's edges.
     pub confidence: f64,
     /// What to keep in mind.
     pub warnings: Vec<String>,
@@ -238,7 +238,14 @@ pub fn perceive(
         d,
         outer_over_inner,
     };
-    decide(rim.ellipse, rim.score, sought, s)
+    let mut estimate = decide(rim.ellipse, rim.score, sought, s)?;
+    if rim.from_mask_boundary {
+        estimate.warnings.push(format!(
+            "fewer than {MIN_RIM_EDGES} rim edge points (a blurred image?): the ellipse was fitted to the opening mask's boundary, which a segmenter's error moves"
+        ));
+        estimate.confidence *= 0.5;
+    }
+    Ok(estimate)
 }
 
 /// The naive baseline: a direct ellipse fit to the whole opening-mask contour, the ellipse

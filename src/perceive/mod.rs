@@ -32,4 +32,4 @@ pub use pose::{
     EllipseGeometry, Pose, conic_hypotheses, ellipse_geometry, hypotheses, image_axis,
     minor_direction,
 };
-pub use rim::{Rim, find_rim};
+pub use rim::{MIN_RIM_EDGES, Rim, find_rim};

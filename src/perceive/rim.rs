@@ -26,7 +26,13 @@ pub struct Rim {
     pub inliers: Vec<(f64, f64)>,
     /// k_b used, px.
     pub band_px: u8,
+    /// Fewer than [`MIN_RIM_EDGES`] edge points were found in the band (a blurred image), and
+    /// the opening mask's boundary stood in for the rim's edges.
+    pub from_mask_boundary: bool,
 }
+
+/// Edge points the rim needs before the mask boundary stands in for them.
+pub const MIN_RIM_EDGES: usize = 6;
 
 /// Moves each edge pixel to the sub-pixel maximum of the gradient magnitude along the gradient
 /// (a parabola through three samples), on the image smoothed with σ = 1 px: the fit then sees
@@ -217,7 +223,11 @@ fn find_rim_in(
             points.push((f64::from(x), f64::from(y)));
         }
     }
-    let mut all_points = subpixel(gray, &points);
+    let mut all_points = if s.edge_refinements {
+        subpixel(gray, &points)
+    } else {
+        points
+    };
     // Occlusion-aware: edges next to pixels outside the body are an occluder's (or a leak's),
     // and a direction in which the opening mask itself ends at such pixels has its rim hidden.
     let hidden = s.occlusion_aware.then(|| {
@@ -241,9 +251,14 @@ fn find_rim_in(
             .collect();
         skip = cut;
     }
-    let mut points = outermost(&all_points, (cx, cy), diameter, &skip);
+    let mut points = if s.edge_refinements {
+        outermost(&all_points, (cx, cy), diameter, &skip)
+    } else {
+        all_points.clone()
+    };
     // Without edges (a blurred image) the band's mask boundary still carries the rim.
-    if points.len() < 6 {
+    let from_mask_boundary = points.len() < MIN_RIM_EDGES;
+    if from_mask_boundary {
         let e = erode(&refined, Norm::LInf, 1);
         for (x, y, p) in refined.enumerate_pixels() {
             if p.0[0] > 0 && e.get_pixel(x, y).0[0] == 0 {
@@ -319,7 +334,11 @@ fn find_rim_in(
         }
         None => (e, score),
     };
-    let (ellipse, score) = lip_inside(&scorer, &all_points, ellipse, score, outer_over_inner);
+    let (ellipse, score) = if s.edge_refinements {
+        lip_inside(&scorer, &all_points, ellipse, score, outer_over_inner)
+    } else {
+        (ellipse, score)
+    };
     Some(Rim {
         ellipse,
         score,
@@ -327,6 +346,7 @@ fn find_rim_in(
         arcs,
         inliers,
         band_px,
+        from_mask_boundary,
     })
 }
 

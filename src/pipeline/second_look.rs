@@ -6,11 +6,12 @@ use std::time::Instant;
 
 use crate::mission::TargetTask;
 use crate::observe::Target;
-use crate::report::{LookDecision, MotionReport, PerceptionRecord, SecondLook, Visit, VisitEnd};
+use crate::report::{
+    LookDecision, MotionReport, PerceptionRecord, SecondLook, TargetBase, Visit, VisitEnd,
+};
 
 use super::run::{Event, Runner};
 use super::source::{ImageFolder, Resolved, from_capture};
-use super::target::base_of;
 use super::world::tube_obstacle;
 
 /// What the second look made of the first view.
@@ -84,7 +85,7 @@ impl Runner<'_> {
         };
         let (closer, perception) = (resolved.target, resolved.record.unwrap_or_else(bare));
         let mut record = SecondLook {
-            first_target: base_of(first),
+            first_target: TargetBase::of(first),
             approach,
             perception,
             opening_shift_m: None,

@@ -167,7 +167,7 @@ impl Runner<'_> {
             None => None,
         };
         Ok(Verified {
-            target: base_of(target),
+            target: TargetBase::of(target),
             verification,
             perceived,
             verify_s: started.elapsed().as_secs_f64(),
@@ -179,12 +179,4 @@ impl Runner<'_> {
 pub(super) fn target_of(task: &TargetTask, base: &TargetBase) -> Target {
     let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::from(base.axis));
     task.target_at(base.opening_m.into(), axis)
-}
-
-/// A target's opening and axis as the report records them.
-pub(super) fn base_of(target: &Target) -> TargetBase {
-    TargetBase {
-        opening_m: target.opening.into(),
-        axis: target.axis.into_inner().into(),
-    }
 }

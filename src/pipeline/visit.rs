@@ -25,10 +25,7 @@ impl Runner<'_> {
         let graph_target = solution.graph.target.clone();
         let mut visit = Visit {
             start_joints_rad: start,
-            target: TargetBase {
-                opening_m: graph_target.opening.into(),
-                axis: graph_target.axis.into_inner().into(),
-            },
+            target: TargetBase::of(&graph_target),
             search: solution.stats.clone(),
             candidates: Vec::new(),
             end: VisitEnd::PlanningFailed {

@@ -114,8 +114,25 @@ pub fn refine(
     }
 }
 
+/// Orders candidates by what the refinement optimized: `(J_hard, J_quality)` in quality mode,
+/// `(J_hard, −min slack)` in robust mode (so an unrefined, less robust candidate never goes
+/// first). Stable: ties keep the search's order.
+fn rank(graph: &Graph, mode: RefineMode, refined: &mut [Refined]) {
+    match mode {
+        RefineMode::Quality => refined.sort_by(|a, b| a.candidate.cost.lex_cmp(&b.candidate.cost)),
+        RefineMode::Robust => refined.sort_by(|a, b| {
+            let slack = |r: &Refined| graph.min_slack(&r.candidate.terms);
+            let (a_cost, b_cost) = (&a.candidate.cost, &b.candidate.cost);
+            a_cost
+                .hard
+                .total_cmp(&b_cost.hard)
+                .then(slack(b).total_cmp(&slack(a)))
+        }),
+    }
+}
+
 /// Refines the best `settings.candidates` candidates (in parallel, deterministically), keeps
-/// the others as they are, re-ranks all by their cost, and drops any that refinement moved
+/// the others as they are, re-ranks all ([`rank`]), and drops any that refinement moved
 /// onto a better-ranked one (closer than `distinct_min`, as in the search). With refinement
 /// disabled the candidates pass through unchanged.
 pub fn refine_all(
@@ -144,7 +161,7 @@ pub fn refine_all(
             }
         })
         .collect();
-    refined.sort_by(|a, b| a.candidate.cost.lex_cmp(&b.candidate.cost));
+    rank(graph, settings.mode, &mut refined);
     let (_, _, range) = graph.limits();
     let mut kept: Vec<Refined> = Vec::with_capacity(refined.len());
     for r in refined {

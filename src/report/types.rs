@@ -166,6 +166,16 @@ pub struct TargetBase {
     pub axis: [f64; 3],
 }
 
+impl TargetBase {
+    /// The opening and axis of `target`.
+    pub fn of(target: &crate::observe::Target) -> Self {
+        Self {
+            opening_m: target.opening.into(),
+            axis: target.axis.into_inner().into(),
+        }
+    }
+}
+
 /// A candidate with its planning record.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CandidateEntry {

@@ -34,8 +34,9 @@ pub struct BenchSettings {
     pub view_samples: u32,
     /// Pose IK: random restarts at most.
     pub ik_restarts: u32,
-    /// Pose IK: wall-clock budget per pose, s.
-    pub ik_time_budget_s: f64,
+    /// Pose IK: wall-clock budget per pose, s (off by default: the restart count is the
+    /// reproducible limit).
+    pub ik_time_budget_s: Option<f64>,
     /// Pose IK: position tolerance, m.
     pub ik_tolerance: f64,
     /// Seeds of the feasibility oracle.
@@ -59,8 +60,8 @@ impl Default for BenchSettings {
                 length: 0.055,
             },
             view_samples: 24,
-            ik_restarts: 500,
-            ik_time_budget_s: 0.005,
+            ik_restarts: 80,
+            ik_time_budget_s: None,
             ik_tolerance: 1e-5,
             oracle_seeds: 512,
             cylrun_global_seeds: 8,
@@ -122,11 +123,9 @@ impl BenchSettings {
         }
         p.positive("cavity/length", c.length, "the cavity length");
         p.positive("view_samples", f64::from(self.view_samples), "view_samples");
-        p.positive(
-            "ik_time_budget_s",
-            self.ik_time_budget_s,
-            "the IK time budget",
-        );
+        if let Some(budget) = self.ik_time_budget_s {
+            p.positive("ik_time_budget_s", budget, "the IK time budget");
+        }
         p.positive("ik_tolerance", self.ik_tolerance, "the IK tolerance");
         p
     }

@@ -83,6 +83,10 @@ pub struct PerceptionSettings {
     /// something in front occludes it (or the mask leaks): edges there are not the rim, and
     /// ellipse hypotheses are scored only where the image can show the rim.
     pub occlusion_aware: bool,
+    /// Beyond the paper: sub-pixel edge positions, the outermost edge per direction about the
+    /// mask centre, and the refit on the inner lip when the outermost edges were the wall's
+    /// outer boundary. Off, the rim's ellipse comes from §III-C's steps alone.
+    pub edge_refinements: bool,
     /// At a second look (beyond the paper), fit the axis from the bottom circle's image.
     pub bottom_axis: bool,
     /// Largest tilt of the bottom fit away from the prior axis, deg.
@@ -229,7 +233,7 @@ impl Default for PerceptionSettings {
             pose: PoseModel::Conic,
             center_kc: 0.1,
             center_kmax: 0.1,
-            axis_from_viewing_ray: true,
+            axis_from_viewing_ray: false,
             w_body: 0.6,
             w_center: 0.2,
             w_axis: 0.2,
@@ -244,6 +248,7 @@ impl Default for PerceptionSettings {
             line_separation_max: 1.8,
             near_frontal_ratio: 0.97,
             occlusion_aware: true,
+            edge_refinements: true,
             bottom_axis: true,
             bottom_search_deg: 8.0,
             bottom_max_chamfer_px: 1.0,

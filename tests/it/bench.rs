@@ -101,14 +101,10 @@ fn every_strategy_runs_through_the_shared_pipeline_and_every_success_is_verified
 
 #[test]
 fn the_same_spec_gives_the_same_table_on_one_and_two_threads() {
-    let m = bench_mission(6);
-    let strategies = [
-        Strategy::MultiStartCd,
-        Strategy::Proposed,
-        Strategy::ProposedRefined,
-    ];
-    let one = run_bench(&m, None, &strategies, 1, &|| {}).expect("bench");
-    let two = run_bench(&m, None, &strategies, 2, &|| {}).expect("bench");
+    // Every strategy, the IK baselines too: no wall clock decides an outcome.
+    let m = bench_mission(12);
+    let one = run_bench(&m, None, &Strategy::ALL, 1, &|| {}).expect("bench");
+    let two = run_bench(&m, None, &Strategy::ALL, 2, &|| {}).expect("bench");
     let strip = |run: &cylrun::bench::BenchRun| -> Vec<(String, Stage, Option<Vec<f64>>)> {
         run.records
             .iter()

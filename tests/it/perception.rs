@@ -303,3 +303,45 @@ fn a_mission_perceives_its_target_from_files_and_verifies_against_the_truth() {
         axis.to_degrees()
     );
 }
+
+#[test]
+fn a_rim_without_edges_falls_back_to_the_mask_boundary_and_says_so() {
+    let k = Intrinsics::default();
+    let s = PerceptionSettings::default();
+    let view = views(70, 1, &k)
+        .into_iter()
+        .find(|v| v.degradation == Degradation::Clean)
+        .expect("a clean view");
+    let (rendered, _) = view.render(&k);
+    let mut inputs = Inputs {
+        rgb: rendered.rgb,
+        body: rendered.body[0].clone(),
+        opening: rendered.opening[0].clone(),
+    };
+    let says =
+        |e: &cylrun::perceive::Estimate| e.warnings.iter().any(|w| w.contains("rim edge points"));
+    let sharp = perceive(&inputs, &k, 0.05, 1.2, &s).expect("sharp estimate");
+    assert!(!says(&sharp), "{:?}", sharp.warnings);
+    // An image without contrast (a washed-out or badly blurred frame): Canny finds no edge.
+    inputs.rgb = RgbImage::from_pixel(inputs.rgb.width(), inputs.rgb.height(), Rgb([128; 3]));
+    let blurred = perceive(&inputs, &k, 0.05, 1.2, &s).expect("blurred estimate");
+    assert!(says(&blurred), "{:?}", blurred.warnings);
+    assert!(
+        blurred.confidence < sharp.confidence,
+        "{} vs {}",
+        blurred.confidence,
+        sharp.confidence
+    );
+}
+
+#[test]
+fn the_paper_row_is_the_paper_and_nothing_more() {
+    let paper = cylrun::bench::perception::paper_settings();
+    assert_eq!(paper.pose, cylrun::settings::PoseModel::Paper);
+    // None of cylrun's additions to §III-C.
+    assert!(!paper.axis_from_viewing_ray);
+    assert!(!paper.occlusion_aware);
+    assert!(!paper.edge_refinements);
+    // And `pose: paper` in a spec is the paper's pose model too, unless asked for more.
+    assert!(!PerceptionSettings::default().axis_from_viewing_ray);
+}

@@ -4,7 +4,7 @@ use cylrun::graph::{Graph, Objective};
 use cylrun::mission::{Mission, load_mission};
 use cylrun::observe::{Target, camera_fk, observation_geometry};
 use cylrun::pipeline::{Solved, solve_target};
-use cylrun::refine::{RefineSettings, refine};
+use cylrun::refine::{RefineSettings, refine, refine_all};
 use cylrun::search::{Candidate, SearchOutcome, search};
 use cylrun::settings::RefineMode;
 use nalgebra::{Unit, Vector3};
@@ -235,4 +235,53 @@ fn a_target_the_local_seeds_miss_is_found_by_the_escalated_search() {
     assert_eq!(best.cost.hard, 0.0);
     let t = &best.terms;
     assert!(t.axis_error <= 0.15 && t.lateral_error <= 0.005, "{t:?}");
+}
+
+#[test]
+fn robust_mode_ranks_by_the_slack_it_optimized() {
+    let m = mission("specs/astm_bottom_given.yaml");
+    let q0 = start(&m);
+    let settings = RefineSettings {
+        mode: RefineMode::Robust,
+        ..m.refine.clone()
+    };
+    let mut ranked = 0;
+    for (i, task) in m.targets.iter().enumerate() {
+        let graph = graph_for(&m, i, task.known_target().expect("pose"), &q0);
+        let candidates = feasible(&m, &graph, &q0, &task.id);
+        let refined = refine_all(&graph, &m.robot.chain, &candidates, &settings, 0.05);
+        let keys: Vec<(f64, f64)> = refined
+            .iter()
+            .map(|r| (r.candidate.cost.hard, graph.min_slack(&r.candidate.terms)))
+            .collect();
+        for pair in keys.windows(2) {
+            let ((h0, s0), (h1, s1)) = (pair[0], pair[1]);
+            assert!(h0 < h1 || (h0 == h1 && s0 >= s1), "{}: {keys:?}", task.id);
+        }
+        ranked += keys.len();
+    }
+    assert!(ranked > 5, "{ranked}");
+}
+
+#[test]
+fn quality_refinement_strictly_lowers_the_quality_cost_where_it_can() {
+    // Pipe 3 faces the robot: the search's best state is near, not at, the quality optimum.
+    let m = mission("specs/astm_bottom_given.yaml");
+    let q0 = start(&m);
+    let task = &m.targets[2];
+    let graph = graph_for(&m, 2, task.known_target().expect("pose"), &q0);
+    let candidates = feasible(&m, &graph, &q0, &task.id);
+    let settings = RefineSettings {
+        mode: RefineMode::Quality,
+        ..m.refine.clone()
+    };
+    let rec = refine(&graph, &m.robot.chain, &candidates[0], &settings)
+        .refinement
+        .expect("refined");
+    assert_eq!(rec.after.hard, 0.0, "{rec:?}");
+    assert!(rec.accepted > 0, "{rec:?}");
+    assert!(
+        rec.after.quality < rec.before.quality * (1.0 - 1e-3),
+        "{rec:?}"
+    );
 }

@@ -11,6 +11,6 @@ mod table;
 mod views;
 
 pub use degrade::{Degradation, degrade};
-pub use run::{Method, PerceptionBench, Record, evaluate, run_perception_bench};
+pub use run::{Method, PerceptionBench, Record, evaluate, paper_settings, run_perception_bench};
 pub use table::{Row, markdown, rows};
 pub use views::{CAVITY, View, views};

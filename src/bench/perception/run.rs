@@ -74,11 +74,15 @@ pub struct PerceptionBench {
     pub wall_s: f64,
 }
 
-/// The paper's §III-C: its pose formulas, without the occlusion cue.
-fn paper_settings() -> PerceptionSettings {
+/// The paper's §III-C and nothing more: its pose formulas (inclination from the optical axis),
+/// its rim band, arcs, ranking and refit; none of cylrun's additions (occlusion cue, sub-pixel
+/// and outermost edges, inner-lip refit).
+pub fn paper_settings() -> PerceptionSettings {
     PerceptionSettings {
         pose: PoseModel::Paper,
+        axis_from_viewing_ray: false,
         occlusion_aware: false,
+        edge_refinements: false,
         ..PerceptionSettings::default()
     }
 }

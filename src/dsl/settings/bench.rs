@@ -30,8 +30,11 @@ pub struct BenchSpec {
     pub view_samples: u32,
     /// Pose IK: random restarts at most.
     pub ik_restarts: u32,
-    /// Pose IK: wall-clock budget per pose, s (a safety net; restarts are the reproducible limit).
-    pub ik_time_budget_s: f64,
+    /// Pose IK: wall-clock budget per pose, s. Off by default: with it, outcomes depend on the
+    /// machine's speed; without it the restart count is the only limit and every table is
+    /// reproducible.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ik_time_budget_s: Option<f64>,
     /// Pose IK: position tolerance, m (the rotation tolerance is this in rad per metre).
     pub ik_tolerance: f64,
     /// Seeds of the feasibility oracle (drawn over the whole joint range).
