@@ -204,6 +204,14 @@ pub struct ObservationSpec {
     /// Optional hard term: the bottom must be close enough to resolve a Landolt-C gap.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub acuity: Option<AcuitySpec>,
+    /// Which V decides success: `aperture` (default, the paper's: rays clear the rim) or
+    /// `in_image` (those rays' bottom points must also project inside the image, by
+    /// `image_margin`; the search then keeps the whole bottom circle in the image).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub visibility_model: Option<crate::observe::VisibilityModel>,
+    /// With `in_image`: margin inside the image border, px (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub image_margin_px: Option<f64>,
 }
 
 /// Axial standoff bounds `d_min ≤ d_axial ≤ d_max` and the preferred standoff.

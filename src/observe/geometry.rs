@@ -36,6 +36,26 @@ pub struct Constraints {
     /// Optional hard bound: largest camera-to-bottom depth for the acuity requirement, m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bottom_depth_max_m: Option<f64>,
+    /// Which V decides success against V_min.
+    #[serde(default)]
+    pub visibility_model: VisibilityModel,
+    /// With `in_image`: how far inside the image border a bottom point must project, px.
+    #[serde(default)]
+    pub image_margin_px: f64,
+}
+
+/// Which visible fraction of the bottom decides success (and, with `in_image`, a hard term of
+/// the search).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum VisibilityModel {
+    /// The paper's: bottom points whose ray to the camera clears the rim (eq:aperture_test),
+    /// wherever they fall in the image.
+    #[default]
+    Aperture,
+    /// Beyond the paper: bottom points that pass the aperture test *and* project inside the
+    /// image by the margin; the search then keeps the whole bottom circle in the image.
+    InImage,
 }
 
 impl Default for Constraints {
@@ -54,6 +74,8 @@ impl Default for Constraints {
             visibility_samples: 256,
             scene_clearance_min_m: None,
             bottom_depth_max_m: None,
+            visibility_model: VisibilityModel::Aperture,
+            image_margin_px: 0.0,
         }
     }
 }

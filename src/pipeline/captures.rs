@@ -12,7 +12,7 @@ use crate::dispatch::{
 use crate::mission::TargetSource;
 
 use super::run::{Event, Runner};
-use super::source::{ImageFolder, Resolved, SourceFailure, from_capture, from_files};
+use super::source::{Resolved, SourceFailure, from_capture, from_files};
 use super::world::tube_obstacle;
 
 /// One capture posture's image, or why there is none.
@@ -78,17 +78,17 @@ impl Runner<'_> {
                     rim_mask,
                     posture,
                     q,
-                } => from_files(self.mission, task, [image, body_mask, rim_mask], posture, q),
+                } => {
+                    let folder = self.image_folder("inputs", &task.id);
+                    let files = [image.as_path(), body_mask, rim_mask];
+                    from_files(self.mission, task, files, posture, q, &folder)
+                }
                 TargetSource::Capture { posture, .. } => {
                     let captured = captures.iter().find(|c| &c.posture == posture);
                     match captured.map(|c| &c.image) {
                         Some(Ok(capture)) => {
-                            let dir = self.capture_dir(posture);
-                            let folder = ImageFolder {
-                                dir: &dir,
-                                write: self.out.is_some(),
-                            };
-                            from_capture(self.mission, task, capture, posture, folder, None)
+                            let folder = self.image_folder("captures", posture);
+                            from_capture(self.mission, task, capture, posture, &folder, None)
                         }
                         Some(Err(why)) => Resolved::failed(why.clone()),
                         None => Resolved::failed(SourceFailure::NoCapture),

@@ -16,6 +16,7 @@ use crate::report::{
 };
 use crate::settings::PlannerSettings;
 
+use super::source::ImageFolder;
 use super::world::{mission_scene, mission_world};
 
 /// Progress of a run, for a display.
@@ -189,12 +190,12 @@ fn empty_report(mission: &Mission, scene: &[Obstacle], run_id: &str) -> Report {
 }
 
 impl Runner<'_> {
-    /// Where a capture's images go: `captures/<label>/` in the report folder.
-    pub(super) fn capture_dir(&self, label: &str) -> PathBuf {
-        let captures = PathBuf::from("captures").join(label);
-        match &self.out {
-            Some(out) => out.join(captures),
-            None => captures,
+    /// Where the images of `label` go: `<kind>/<label>/` in the report folder (`captures`
+    /// for a capture, `inputs` for files a spec names).
+    pub(super) fn image_folder(&self, kind: &str, label: &str) -> ImageFolder {
+        ImageFolder {
+            relative: PathBuf::from(kind).join(label),
+            report: self.out.clone(),
         }
     }
 

@@ -11,7 +11,7 @@ use crate::report::{
 };
 
 use super::run::{Event, Runner};
-use super::source::{ImageFolder, Resolved, from_capture};
+use super::source::{Resolved, from_capture};
 use super::world::tube_obstacle;
 
 /// What the second look made of the first view.
@@ -59,22 +59,16 @@ impl Runner<'_> {
         let source_started = Instant::now();
         let q = approach.achieved_joints_rad.clone();
         let label = format!("view-{}", task.id);
-        let dir = self.capture_dir(&label);
+        let folder = self.image_folder("captures", &label);
         let resolved = match self.capture(&label) {
-            Ok(capture) => {
-                let folder = ImageFolder {
-                    dir: &dir,
-                    write: self.out.is_some(),
-                };
-                from_capture(
-                    self.mission,
-                    task,
-                    &capture,
-                    "first view",
-                    folder,
-                    Some(first),
-                )
-            }
+            Ok(capture) => from_capture(
+                self.mission,
+                task,
+                &capture,
+                "first view",
+                &folder,
+                Some(first),
+            ),
             Err(why) => Resolved::failed(why),
         };
         let capture_s = source_started.elapsed().as_secs_f64();

@@ -2,7 +2,7 @@
 //! or a capture — turned into a target in the base frame (eq:target_transform) with the camera
 //! pose at which the image was taken.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use image::{GrayImage, RgbImage};
 use nalgebra::{Unit, Vector3};
@@ -150,16 +150,32 @@ fn perceive_at(
     }
 }
 
-/// A target perceived from image files taken at joint values `q`.
+/// A target perceived from image files taken at joint values `q`; with a report folder the
+/// files are copied into `folder` and the report names the copies.
 pub fn from_files(
     mission: &Mission,
     task: &TargetTask,
     files: [&Path; 3],
     posture: &str,
     q: &[f64],
+    folder: &ImageFolder,
 ) -> Resolved {
     let inputs = Inputs::read(files[0], files[1], files[2]);
-    let names = files.map(|p| p.display().to_string());
+    let names = files.map(|p| match (folder.target_dir(), p.file_name()) {
+        (Some(dir), Some(name)) => {
+            let name = name.to_string_lossy();
+            let copied = std::fs::create_dir_all(&dir)
+                .and_then(|()| std::fs::copy(p, dir.join(name.as_ref())));
+            match copied {
+                Ok(_) => folder.recorded(&name),
+                Err(e) => {
+                    tracing::warn!("cannot copy {} into the report: {e}", p.display());
+                    p.display().to_string()
+                }
+            }
+        }
+        _ => p.display().to_string(),
+    });
     let shot = Shot {
         joints: q,
         source: "files",
@@ -169,13 +185,26 @@ pub fn from_files(
     perceive_at(mission, task, inputs, None, shot)
 }
 
-/// Where a capture's images are recorded, and whether they are written there.
-#[derive(Clone, Copy, Debug)]
-pub struct ImageFolder<'a> {
-    /// The folder the report names.
-    pub dir: &'a Path,
-    /// Write the images (false when the run writes no report).
-    pub write: bool,
+/// Where a capture's images go: a folder relative to the report's, which the report names
+/// (so a copied or archived report folder keeps its images).
+#[derive(Clone, Debug)]
+pub struct ImageFolder {
+    /// The folder relative to the report folder, e.g. `captures/survey`.
+    pub relative: PathBuf,
+    /// The report folder; `None` when the run writes no report (nothing is written).
+    pub report: Option<PathBuf>,
+}
+
+impl ImageFolder {
+    /// The path the report records for the image `name`: relative to the report folder.
+    pub fn recorded(&self, name: &str) -> String {
+        self.relative.join(name).display().to_string()
+    }
+
+    /// The folder to write into, when the run writes a report.
+    pub fn target_dir(&self) -> Option<PathBuf> {
+        self.report.as_ref().map(|r| r.join(&self.relative))
+    }
 }
 
 /// A target perceived from a capture; its images go to `folder`. A `prior` estimate (a second
@@ -185,23 +214,22 @@ pub fn from_capture(
     task: &TargetTask,
     capture: &CaptureResult,
     posture: &str,
-    folder: ImageFolder<'_>,
+    folder: &ImageFolder,
     prior: Option<&Target>,
 ) -> Resolved {
-    let dir = folder.dir;
     let decoded = capture.decode(&task.id);
     let names = [
         "image.png".to_owned(),
         format!("{}_body.png", task.id),
         format!("{}_rim.png", task.id),
     ];
-    let paths = names.clone().map(|n| dir.join(n).display().to_string());
+    let paths = names.clone().map(|n| folder.recorded(&n));
     let inputs =
         decoded
             .map_err(|e| Failure::Input(e.to_string()))
             .and_then(|(rgb, body, opening)| {
-                if folder.write {
-                    save_images(dir, &names, &rgb, &body, &opening);
+                if let Some(dir) = folder.target_dir() {
+                    save_images(&dir, &names, &rgb, &body, &opening);
                 }
                 let inputs = Inputs { rgb, body, opening };
                 inputs.check()?;

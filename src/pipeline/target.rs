@@ -6,8 +6,8 @@ use std::time::Instant;
 use crate::mission::{TargetSource, TargetTask};
 use crate::observe::Target;
 use crate::report::{
-    CavityReport, MotionReport, Outcome, SourceFailed, TargetBase, TargetEvidence, TargetReport,
-    Verified, VisitEnd, target_report,
+    CavityReport, LookDecision, MotionReport, Outcome, SecondLook, SourceFailed, TargetBase,
+    TargetEvidence, TargetReport, Verified, VisitEnd, target_report,
 };
 use crate::robot::JointStateError;
 use crate::verify::{Verification, verify};
@@ -45,6 +45,7 @@ impl Runner<'_> {
             set_aside: Vec::new(),
             second_look: None,
             verified: None,
+            final_image: None,
             source_s,
             total_s: 0.0,
         };
@@ -123,7 +124,35 @@ impl Runner<'_> {
         }
         let end = Some(motion.achieved_joints_rad.clone());
         e.verified = self.verify(task, &target, &motion).ok();
+        e.final_image = self.final_image(task, e.second_look.as_ref());
         end
+    }
+
+    /// The image at the executed state of a captured target: the second look's when the arm
+    /// stayed at the first view, else a capture now (`final-<id>`); `None` without a camera.
+    fn final_image(&mut self, task: &TargetTask, look: Option<&SecondLook>) -> Option<String> {
+        if !matches!(task.source, TargetSource::Capture { .. }) {
+            return None;
+        }
+        if let Some(look) = look.filter(|l| l.decision != LookDecision::Moved) {
+            let image = &look.perception.images[0];
+            return (!image.is_empty()).then(|| image.clone());
+        }
+        let label = format!("final-{}", task.id);
+        let capture = self.capture(&label).ok()?;
+        let (rgb, _, _) = capture.decode(&task.id).ok()?;
+        let folder = self.image_folder("captures", &label);
+        if let Some(dir) = folder.target_dir() {
+            let saved = std::fs::create_dir_all(&dir).and_then(|()| {
+                rgb.save(dir.join("image.png"))
+                    .map_err(std::io::Error::other)
+            });
+            if let Err(e) = saved {
+                tracing::warn!("cannot save the final image of {}: {e}", task.id);
+                return None;
+            }
+        }
+        Some(folder.recorded("image.png"))
     }
 
     /// The verification at joint values `q` against `target` (refused for a joint vector that

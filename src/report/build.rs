@@ -27,6 +27,7 @@ pub fn target_report(e: TargetEvidence) -> TargetReport {
         executed: None,
         verification: None,
         verification_perceived: None,
+        final_image: e.final_image,
         timings_s: timings,
     };
     if let Some(failed) = e.source_failure {

@@ -134,6 +134,8 @@ pub struct TargetEvidence {
     pub second_look: Option<SecondLook>,
     /// The verification of the shown visit's motion.
     pub verified: Option<Verified>,
+    /// The image taken at the executed state, relative to the report folder.
+    pub final_image: Option<String>,
     /// Time spent perceiving (survey and second look), s.
     pub source_s: f64,
     /// Time the whole target took, s.

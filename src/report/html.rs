@@ -1,7 +1,8 @@
-//! `report.html`: one self-contained page (inline SVG and CSS, no external assets) — per
-//! target the outcome, the constraint values against their bounds, the scene at the inspection
-//! state in two orthographic views with the camera frustum, and the eye-in-hand view of the
-//! bottom showing which samples are visible.
+//! `report.html`: one page (inline SVG and CSS; the only files it loads are the report's own
+//! images, by paths relative to the report folder) — per target the outcome, the constraint
+//! values against their bounds, the scene at the inspection state in two orthographic views
+//! with the camera frustum, the eye-in-hand view of the bottom showing which samples are
+//! visible, and the captured images with the estimates over them ([`super::photos`]).
 
 use std::fmt::Write;
 
@@ -20,9 +21,10 @@ td,th{padding:.2em .7em;border-bottom:1px solid #eee;text-align:right}td:first-c
 .success{background:#2a8a3e}.fail{background:#b3261e}.warn{background:#a66a00}
 .views{display:flex;gap:1em;flex-wrap:wrap}.views figure{margin:0}figcaption{font-size:.85em;color:#555}
 .bar{display:inline-block;height:.7em;background:#2a8a3e;vertical-align:middle}.bar.bad{background:#b3261e}
-code{font-size:.9em}.muted{color:#777}";
+code{font-size:.9em}.muted{color:#777}
+.photo{position:relative;overflow:hidden;background:#111}.photo img,.photo svg{position:absolute}.photo svg{left:0;top:0}";
 
-fn escape(s: &str) -> String {
+pub(super) fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -208,6 +210,7 @@ fn target_section(page: &mut String, report: &Report, t: &TargetReport, chain: O
             ),
         );
     }
+    super::photos::photos(page, report, t, chain);
     if !t.candidates.is_empty() {
         page.push_str("<table><tr><th>rank</th><th>J_hard</th><th>J_quality</th><th>refined from</th><th>min slack</th><th>planning</th></tr>");
         for c in &t.candidates {

@@ -7,6 +7,7 @@ mod candidate;
 mod evidence;
 mod html;
 mod perception;
+mod photos;
 mod planning;
 mod pose;
 mod summary;

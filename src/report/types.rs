@@ -329,6 +329,11 @@ pub struct TargetReport {
     /// With a truth: the verification against `target_base` (what the robot believed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verification_perceived: Option<Verification>,
+    /// A captured mission: the image the camera took at the executed state (relative to the
+    /// report folder): the second look's when the arm stayed there, else one taken after the
+    /// final motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub final_image: Option<String>,
     /// Time per stage.
     pub timings_s: StageTimings,
 }

@@ -71,3 +71,37 @@ pub fn read_report(dir: &Path) -> cylrun::report::Report {
     let text = std::fs::read_to_string(dir.join("report.json")).expect("report.json");
     serde_json::from_str(&text).expect("report parses as the report type")
 }
+
+/// Every image `report` names, relative to its folder.
+pub fn report_images(report: &cylrun::report::Report) -> Vec<String> {
+    let mut images = Vec::new();
+    for t in &report.targets {
+        let records = t
+            .perception
+            .iter()
+            .chain(t.second_look.as_ref().map(|l| &l.perception));
+        for r in records {
+            images.extend(r.images.iter().filter(|i| !i.is_empty()).cloned());
+        }
+        images.extend(t.final_image.clone());
+    }
+    images
+}
+
+/// Moves a report folder elsewhere and checks that every image the report names is there,
+/// by a path relative to the folder (an archived report keeps its images).
+pub fn assert_images_travel(dir: &Path) -> usize {
+    let moved = dir.with_extension("moved");
+    let _ = std::fs::remove_dir_all(&moved);
+    std::fs::rename(dir, &moved).expect("move the report folder");
+    let report = read_report(&moved);
+    let images = report_images(&report);
+    for image in &images {
+        assert!(Path::new(image).is_relative(), "{image}");
+        assert!(
+            moved.join(image).is_file(),
+            "{image} is missing from the moved folder"
+        );
+    }
+    images.len()
+}

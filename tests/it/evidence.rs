@@ -7,7 +7,7 @@ use cylrun::robot::{Chain, Iso, load_chain};
 use cylrun::verify::{Verification, verify};
 use nalgebra::{Unit, Vector3};
 
-use super::common::{at, cylrun, read_report, run_spec, scratch, stdout};
+use super::common::{assert_images_travel, at, cylrun, read_report, run_spec, scratch, stdout};
 
 /// What the report says about its robot: the chain from its URDF, the camera mount.
 struct Robot {
@@ -168,6 +168,11 @@ fn every_verification_block_is_recomputed_from_the_report_alone() {
         let report = read_report(&dir);
         assert_eq!(report.summary.succeeded, 5, "{spec}: {}", stdout(&out));
         decisions.extend(check_report(&report));
+        let images = assert_images_travel(&dir);
+        if !spec.ends_with("given.yaml") {
+            // Survey and second look (image and two masks each), and the final view.
+            assert!(images >= 5 * 7, "{spec}: {images} images");
+        }
     }
     assert!(decisions.contains(&LookDecision::Stayed), "{decisions:?}");
     assert!(decisions.contains(&LookDecision::Moved), "{decisions:?}");

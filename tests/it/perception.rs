@@ -12,7 +12,7 @@ use cylrun::robot::Intrinsics;
 use cylrun::settings::PerceptionSettings;
 use image::{GrayImage, Luma, Rgb, RgbImage};
 
-use super::common::{at, cylrun, run_spec, scratch, stderr, stdout};
+use super::common::{assert_images_travel, at, cylrun, run_spec, scratch, stderr, stdout};
 
 fn median(mut values: Vec<f64>) -> f64 {
     values.sort_by(f64::total_cmp);
@@ -285,10 +285,10 @@ fn degenerate_inputs_are_clear_errors() {
 
 #[test]
 fn a_mission_perceives_its_target_from_files_and_verifies_against_the_truth() {
-    let (_, report) = run_spec(
-        "tests/fixtures/missions/from_files.yaml",
-        &scratch("perception-from_files"),
-    );
+    let dir = scratch("perception-from_files");
+    let (_, report) = run_spec("tests/fixtures/missions/from_files.yaml", &dir);
+    // The spec's files are copied into the report folder, which names the copies.
+    assert_eq!(assert_images_travel(&dir), 3);
     let t = &report.targets[0];
     assert_eq!(t.outcome, Outcome::Success);
     let p = t.perception.as_ref().expect("a perception record");
