@@ -258,6 +258,7 @@ impl Objective for SingleView {
             limit: 0.0,
             clearance: None,
             bottom_depth: None,
+            image_outside: None,
         };
         Some((Cost::new(0.0, quality), terms))
     }

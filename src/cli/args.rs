@@ -77,6 +77,10 @@ pub enum Command {
         /// Worker threads (default: the machine's cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Which V decides success: `aperture` (the paper's) or `in_image` (default: the spec's
+        /// `observation.visibility_model`).
+        #[arg(long, value_parser = visibility_model)]
+        visibility_model: Option<crate::settings::VisibilityModel>,
     },
     /// Measure perception against ground truth on rendered views with degraded masks.
     BenchPerception {
@@ -136,4 +140,14 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+}
+
+fn visibility_model(s: &str) -> Result<crate::settings::VisibilityModel, String> {
+    match s {
+        "aperture" => Ok(crate::settings::VisibilityModel::Aperture),
+        "in_image" => Ok(crate::settings::VisibilityModel::InImage),
+        other => Err(format!(
+            "unknown visibility model `{other}` (aperture, in_image)"
+        )),
+    }
 }

@@ -7,16 +7,20 @@ use super::{Exit, Failure};
 use crate::bench::output::{BenchOutput, markdown, write_all};
 use crate::bench::{Strategy, run_bench};
 use crate::mission::load_mission;
+use crate::observe::VisibilityModel;
 
-/// Runs the benchmark of `spec`.
+/// Runs the benchmark of `spec` on `jobs` threads, optionally under another visibility model.
 pub fn run(
     spec: &Path,
     targets: Option<&Path>,
     strategies: &[Strategy],
     out: Option<&Path>,
-    jobs: Option<usize>,
+    (jobs, model): (Option<usize>, Option<VisibilityModel>),
 ) -> Result<Exit, Failure> {
-    let mission = load_mission(spec).map_err(Failure::spec)?;
+    let mut mission = load_mission(spec).map_err(Failure::spec)?;
+    if let Some(model) = model {
+        mission.defaults.visibility_model = model;
+    }
     let strategies = if strategies.is_empty() {
         Strategy::ALL.to_vec()
     } else {
@@ -49,8 +53,9 @@ pub fn run(
     };
     write_all(&dir, &output, &text).map_err(|e| Failure::write(&dir, e))?;
     println!(
-        "\n{n} configurations × {} strategies in {:.1} s on {jobs} threads; files: {}/bench.{{md,json,csv,html}}",
+        "\n{n} configurations × {} strategies ({:?} visibility) in {:.1} s on {jobs} threads; files: {}/bench.{{md,json,csv,html}}",
         strategies.len(),
+        mission.defaults.visibility_model,
         run.wall_s,
         dir.display()
     );

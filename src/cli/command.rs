@@ -80,9 +80,16 @@ fn command(cli: Cli) -> Result<Exit, Failure> {
                 strategies,
                 out,
                 jobs,
+                visibility_model,
             }),
             _,
-        ) => bench::run(&spec, targets.as_deref(), &strategies, out.as_deref(), jobs),
+        ) => bench::run(
+            &spec,
+            targets.as_deref(),
+            &strategies,
+            out.as_deref(),
+            (jobs, visibility_model),
+        ),
         (None, None) => Err(Failure::Input(
             "give a mission to run, e.g. `cylrun specs/astm_bottom.yaml`, or see `cylrun --help`"
                 .to_owned(),

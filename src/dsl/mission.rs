@@ -208,7 +208,7 @@ pub struct ObservationSpec {
     /// `in_image` (those rays' bottom points must also project inside the image, by
     /// `image_margin`; the search then keeps the whole bottom circle in the image).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub visibility_model: Option<crate::observe::VisibilityModel>,
+    pub visibility_model: Option<crate::settings::VisibilityModel>,
     /// With `in_image`: margin inside the image border, px (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub image_margin_px: Option<f64>,

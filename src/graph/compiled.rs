@@ -7,11 +7,12 @@ use std::sync::Arc;
 use nalgebra::Vector3;
 
 use super::cost::Cost;
+use super::image::ImageTerm;
 use super::objective::Objective;
 use super::terms::{JointTerms, Terms, View};
 use crate::collision::CollisionWorld;
-use crate::observe::{Constraints, Target, gaze_error_of};
-use crate::robot::{Chain, Iso};
+use crate::observe::{Constraints, Target, VisibilityModel, gaze_error_of};
+use crate::robot::{Chain, Intrinsics, Iso};
 use crate::settings::{HardWeights, QualityWeights};
 
 /// A scene-clearance requirement at the goal state.
@@ -44,6 +45,7 @@ pub struct Graph {
     last_from_camera: Iso,
     proxy: Vector3<f64>,
     clearance: Option<ClearanceTerm>,
+    image: Option<ImageTerm>,
 }
 
 /// What the graph is compiled from.
@@ -66,6 +68,8 @@ pub struct GraphInput<'a> {
     pub quality: QualityWeights,
     /// The scene for the optional clearance term.
     pub world: Option<Arc<CollisionWorld>>,
+    /// The camera, for the optional in-image term.
+    pub intrinsics: Intrinsics,
 }
 
 /// `wrap(x)` to (−π, π]; joint differences are within a few turns, so subtracting turns is
@@ -109,6 +113,7 @@ impl Graph {
             hard: mission.weights.hard.clone(),
             quality: mission.weights.quality.clone(),
             world,
+            intrinsics: mission.robot.intrinsics,
         })
     }
 
@@ -124,6 +129,9 @@ impl Graph {
             (Some(world), Some(min)) => Some(ClearanceTerm { world, min }),
             _ => None,
         };
+        let c = &input.constraints;
+        let image = (c.visibility_model == VisibilityModel::InImage)
+            .then(|| ImageTerm::new(&target, &input.intrinsics, c.image_margin_px));
         let cos_axis_max = input.constraints.axis_max_rad.cos();
         let mut wrist = vec![false; chain.dof()];
         for &i in input.wrist_joints {
@@ -146,6 +154,7 @@ impl Graph {
             last_from_camera: input.last_from_camera,
             proxy,
             clearance,
+            image,
         }
     }
 
@@ -279,6 +288,10 @@ impl Objective for Graph {
             let v = pos(z - max);
             hard += h.acuity * v * v;
         }
+        let image_outside = self.image.as_ref().map(|term| term.outside(view));
+        if let Some(v) = image_outside {
+            hard += h.in_image * v * v;
+        }
         // Collision queries are the dearest term and only add to J_hard: skip them for a state
         // that already loses.
         if incumbent.is_some_and(|best| hard > best.hard) {
@@ -331,6 +344,7 @@ impl Objective for Graph {
             limit,
             clearance,
             bottom_depth,
+            image_outside,
         };
         Some((Cost::new(hard, quality), terms))
     }

@@ -2,7 +2,7 @@
 //! pass of the camera — axis error, lateral offset, standoff bounds and joint bounds (hard,
 //! priority 0); motion economy, wrist motion, joint-limit margin, axis, lateral and standoff
 //! quality and gaze (soft, priority 1); and optional hard terms a mission adds (scene
-//! clearance at the goal, an acuity bound). Evaluation returns `(J_hard, J_quality)` and the
+//! clearance at the goal, an acuity bound, the bottom inside the image). Evaluation returns `(J_hard, J_quality)` and the
 //! per-term values, and allocates nothing.
 //!
 //! Default weights (the paper gives none; measured on the benchmark set, see README):
@@ -12,12 +12,14 @@
 
 mod compiled;
 mod cost;
+mod image;
 mod objective;
 mod table;
 mod terms;
 
 pub use compiled::{ClearanceTerm, Graph, GraphInput, wrap};
 pub use cost::Cost;
+pub use image::ImageTerm;
 pub use objective::Objective;
 pub use table::{Priority, TermValue};
 pub use terms::{JointTerms, Terms, View};

@@ -120,6 +120,9 @@ impl Graph {
         if let (Some(z), Some(max)) = (terms.bottom_depth, c.bottom_depth_max_m) {
             rows.push(hard("bottom_depth", z, None, Some(max), h.acuity));
         }
+        if let Some(v) = terms.image_outside {
+            rows.push(hard("bottom_in_image", v, None, Some(0.0), h.in_image));
+        }
         let standoff = terms.axial_distance - c.standoff_desired_m;
         rows.extend([
             soft("motion", terms.motion, w.motion * terms.motion),

@@ -30,6 +30,9 @@ pub struct Terms {
     pub clearance: Option<f64>,
     /// Depth of the bottom centre along the optical axis, m (acuity term only).
     pub bottom_depth: Option<f64>,
+    /// How far the bottom circle reaches outside the image, rad of view angle
+    /// (`visibility_model: in_image` only).
+    pub image_outside: Option<f64>,
 }
 
 /// The per-joint terms of a state: E_bound, E_motion, E_wrist and E_limit.
@@ -108,6 +111,7 @@ impl Terms {
             limit: f64::NAN,
             clearance: None,
             bottom_depth: None,
+            image_outside: None,
         }
     }
 }

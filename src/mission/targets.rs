@@ -201,11 +201,16 @@ pub(super) fn constraints(
     c.visibility_samples = spec.visibility_samples.unwrap_or(c.visibility_samples);
     c.visibility_model = spec.visibility_model.unwrap_or(c.visibility_model);
     c.image_margin_px = spec.image_margin_px.unwrap_or(c.image_margin_px);
-    if spec.image_margin_px.is_some() && !(c.image_margin_px >= 0.0 && c.image_margin_px.is_finite()) {
+    if spec.image_margin_px.is_some()
+        && !(c.image_margin_px >= 0.0 && c.image_margin_px.is_finite())
+    {
         check.error(
             ErrorKind::OutOfRange,
             &format!("{at}/image_margin_px"),
-            format!("image margin {} px is negative or not finite", c.image_margin_px),
+            format!(
+                "image margin {} px is negative or not finite",
+                c.image_margin_px
+            ),
             "a margin ≥ 0 px",
         );
     }

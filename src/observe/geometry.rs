@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::target::{Target, optical_axis};
 use crate::robot::Iso;
+pub use crate::settings::VisibilityModel;
 
 /// The observation constraints and visibility settings of one target, SI units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -42,20 +43,6 @@ pub struct Constraints {
     /// With `in_image`: how far inside the image border a bottom point must project, px.
     #[serde(default)]
     pub image_margin_px: f64,
-}
-
-/// Which visible fraction of the bottom decides success (and, with `in_image`, a hard term of
-/// the search).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum VisibilityModel {
-    /// The paper's: bottom points whose ray to the camera clears the rim (eq:aperture_test),
-    /// wherever they fall in the image.
-    #[default]
-    Aperture,
-    /// Beyond the paper: bottom points that pass the aperture test *and* project inside the
-    /// image by the margin; the search then keeps the whole bottom circle in the image.
-    InImage,
 }
 
 impl Default for Constraints {
@@ -116,6 +103,15 @@ pub fn observation_geometry_of(
 }
 
 impl Constraints {
+    /// The V that decides success under [`Self::visibility_model`], of the aperture-only V and
+    /// the in-image V.
+    pub fn deciding_visibility(&self, aperture: f64, in_image: f64) -> f64 {
+        match self.visibility_model {
+            VisibilityModel::Aperture => aperture,
+            VisibilityModel::InImage => in_image,
+        }
+    }
+
     /// Implements eq:observation_constraints: whether the geometry lies in `C_obs`.
     pub fn contains(&self, g: &ObservationGeometry) -> bool {
         g.axis_error <= self.axis_max_rad

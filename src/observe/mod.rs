@@ -9,8 +9,8 @@ mod target;
 mod visibility;
 
 pub use geometry::{
-    Constraints, ObservationGeometry, gaze_error, gaze_error_of, observation_geometry,
-    observation_geometry_of,
+    Constraints, ObservationGeometry, VisibilityModel, gaze_error, gaze_error_of,
+    observation_geometry, observation_geometry_of,
 };
 pub use target::{Target, camera_fk, optical_axis, orthonormal_pair, target_transform};
 pub use visibility::{

@@ -78,12 +78,17 @@ fn verdict(report: &mut TargetReport, verified: Verified) -> (Outcome, Option<St
     let result = if v.success {
         (Outcome::Success, None)
     } else if v.in_region {
+        let c = &report.thresholds;
+        let which = match c.visibility_model {
+            crate::observe::VisibilityModel::Aperture => "visibility",
+            crate::observe::VisibilityModel::InImage => "visibility inside the image",
+        };
         (
             Outcome::VerificationFailed,
             Some(format!(
-                "visibility {:.1} % is below V_min {:.1} %",
-                v.visibility * 100.0,
-                report.thresholds.visibility_min * 100.0
+                "{which} {:.1} % is below V_min {:.1} %",
+                c.deciding_visibility(v.visibility, v.visibility_in_image) * 100.0,
+                c.visibility_min * 100.0
             )),
         )
     } else {

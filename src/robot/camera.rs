@@ -61,7 +61,21 @@ impl Intrinsics {
 
     /// Whether a pixel position lies inside the image.
     pub fn contains(&self, u: f64, v: f64) -> bool {
-        (0.0..f64::from(self.width)).contains(&u) && (0.0..f64::from(self.height)).contains(&v)
+        self.contains_within(u, v, 0.0)
+    }
+
+    /// Whether a pixel position lies inside the image, at least `margin` px from its border.
+    pub fn contains_within(&self, u: f64, v: f64, margin: f64) -> bool {
+        (margin..f64::from(self.width) - margin).contains(&u)
+            && (margin..f64::from(self.height) - margin).contains(&v)
+    }
+
+    /// How far `(u, v)` lies outside the image shrunk by `margin` px, px (0 inside).
+    pub fn outside_by(&self, u: f64, v: f64, margin: f64) -> f64 {
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let du = (margin - u).max(u - (w - margin)).max(0.0);
+        let dv = (margin - v).max(v - (h - margin)).max(0.0);
+        du.max(dv)
     }
 
     /// The ray through a pixel, in the camera frame, with z = 1.

@@ -13,6 +13,7 @@ mod planner;
 mod problem;
 mod refine;
 mod search;
+mod visibility;
 mod weights;
 
 pub use bench::{BenchCavity, BenchSettings};
@@ -23,4 +24,5 @@ pub use planner::PlannerSettings;
 pub use problem::{Problem, ProblemKind, Problems};
 pub use refine::{RefineMode, RefineSettings};
 pub use search::SearchSettings;
+pub use visibility::VisibilityModel;
 pub use weights::{HardWeights, QualityWeights, Weights};

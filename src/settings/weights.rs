@@ -35,6 +35,9 @@ pub struct HardWeights {
     pub clearance: f64,
     /// Weight of the optional acuity term `[Z_b − Z_max]_+²`, 1/m².
     pub acuity: f64,
+    /// Weight of the optional in-image term (`visibility_model: in_image`) on the squared view
+    /// angle by which the bottom circle leaves the image, 1/rad².
+    pub in_image: f64,
 }
 
 impl Default for HardWeights {
@@ -46,6 +49,7 @@ impl Default for HardWeights {
             bounds: 10.0,
             clearance: 25.0,
             acuity: 25.0,
+            in_image: 1.0,
         }
     }
 }
@@ -100,6 +104,7 @@ impl Weights {
             ("bounds", h.bounds),
             ("clearance", h.clearance),
             ("acuity", h.acuity),
+            ("in_image", h.in_image),
         ] {
             p.non_negative(format!("hard/{name}"), v, "a weight");
         }

@@ -24,7 +24,7 @@ pub struct Verification {
     pub visibility: f64,
     /// V in closed form (disk intersection).
     pub visibility_closed_form: f64,
-    /// V counting only samples that also fall inside the image.
+    /// V counting only samples that also fall inside the image (by the constraints' margin).
     pub visibility_in_image: f64,
     /// Whether the state lies in C_obs.
     pub in_region: bool,
@@ -97,8 +97,11 @@ pub fn verify(
     let samples = bottom_samples(&camera, target, c.clearance_m, intrinsics, n);
     let in_image = samples
         .iter()
-        .filter(|(px, visible)| *visible && px.is_some_and(|(u, v)| intrinsics.contains(u, v)))
+        .filter(|(px, visible)| {
+            *visible && px.is_some_and(|(u, v)| intrinsics.contains_within(u, v, c.image_margin_px))
+        })
         .count();
+    let visibility_in_image = in_image as f64 / f64::from(n.max(1));
     let in_region = c.contains(&g);
     let nominal = nominal_view(target, c.standoff_desired_m, base_from_world);
     Ok(Verification {
@@ -108,9 +111,10 @@ pub fn verify(
         gaze_error_rad: gaze_error(&camera, &c.gaze_proxy(target)),
         visibility,
         visibility_closed_form: visibility_closed_form(&centre, target, c.clearance_m),
-        visibility_in_image: in_image as f64 / f64::from(n.max(1)),
+        visibility_in_image,
         in_region,
-        success: in_region && visibility >= c.visibility_min,
+        success: in_region
+            && c.deciding_visibility(visibility, visibility_in_image) >= c.visibility_min,
         position_error_m: (centre - nominal.translation.vector).norm(),
         angular_error_rad: (nominal.rotation.inverse() * camera.rotation).angle(),
     })

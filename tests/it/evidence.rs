@@ -214,3 +214,32 @@ fn without_a_truth_the_view_is_verified_against_the_target_the_search_used() {
     );
     check_report(&report);
 }
+
+#[test]
+fn in_image_visibility_keeps_the_bottom_inside_the_image_in_the_search_and_the_verdict() {
+    // A 20 px margin: the view keeps the whole bottom inside the image and succeeds on V
+    // counted inside the image.
+    let dir = scratch("evidence-in-image");
+    let (_, report) = run_spec("tests/fixtures/missions/in_image_20.yaml", &dir);
+    let t = &report.targets[0];
+    let v = t.verification.as_ref().expect("verified");
+    assert_eq!(t.outcome, Outcome::Success);
+    assert!(
+        v.visibility_in_image >= t.thresholds.visibility_min,
+        "{v:?}"
+    );
+    check_report(&report);
+    // A 220 px margin leaves a 40 px band of a 480 px image: even at d_max the bottom circle
+    // is ~70 px across, so no view holds it, and the search says which term it could not meet.
+    let dir = scratch("evidence-in-image-220");
+    let d = dir.display().to_string();
+    let out = cylrun(&["tests/fixtures/missions/in_image_220.yaml", "--out", &d]);
+    assert_eq!(out.status.code(), Some(1), "{}", stdout(&out));
+    let t = &read_report(&dir).targets[0];
+    assert_eq!(t.outcome, Outcome::NoFeasibleView, "{t:?}");
+    assert!(
+        t.violated.contains(&"bottom_in_image".to_owned()),
+        "{:?}",
+        t.violated
+    );
+}

@@ -151,8 +151,13 @@ fn run_against(spec: &str, lie: Lie) -> Report {
         retries: 0,
     };
     let keys = Keys::new("cylrun", &m.platform.name);
-    let mut executor =
-        ZenohExecutor::connect(session, keys, settings, &[agent.endpoint.clone()]).expect("seen");
+    let mut executor = ZenohExecutor::connect(
+        session,
+        keys,
+        settings,
+        std::slice::from_ref(&agent.endpoint),
+    )
+    .expect("seen");
     let mut progress = |_| {};
     let options = RunOptions {
         out: None,
