@@ -79,7 +79,7 @@ pub enum Command {
         jobs: Option<usize>,
         /// Which V decides success: `aperture` (the paper's) or `in_image` (default: the spec's
         /// `observation.visibility_model`).
-        #[arg(long, value_parser = visibility_model)]
+        #[arg(long, value_parser = visibility_model())]
         visibility_model: Option<crate::settings::VisibilityModel>,
     },
     /// Measure perception against ground truth on rendered views with degraded masks.
@@ -142,12 +142,13 @@ pub enum Command {
     },
 }
 
-fn visibility_model(s: &str) -> Result<crate::settings::VisibilityModel, String> {
-    match s {
-        "aperture" => Ok(crate::settings::VisibilityModel::Aperture),
-        "in_image" => Ok(crate::settings::VisibilityModel::InImage),
-        other => Err(format!(
-            "unknown visibility model `{other}` (aperture, in_image)"
-        )),
-    }
+/// `aperture` or `in_image`, as the spec writes them.
+fn visibility_model()
+-> impl clap::builder::TypedValueParser<Value = crate::settings::VisibilityModel> {
+    use crate::settings::VisibilityModel;
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(["aperture", "in_image"]).map(|s| match s.as_str() {
+        "in_image" => VisibilityModel::InImage,
+        _ => VisibilityModel::Aperture,
+    })
 }

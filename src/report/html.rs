@@ -8,7 +8,7 @@ use std::fmt::Write;
 
 use nalgebra::{Point3, Vector3};
 
-use super::svg::{Projection, Svg, wireframe};
+use super::svg::{Projection, Svg, escape, wireframe};
 use super::types::{Outcome, Report, TargetReport};
 use crate::observe::{Target, camera_fk};
 use crate::robot::{Chain, Intrinsics, Iso};
@@ -23,13 +23,6 @@ td,th{padding:.2em .7em;border-bottom:1px solid #eee;text-align:right}td:first-c
 .bar{display:inline-block;height:.7em;background:#2a8a3e;vertical-align:middle}.bar.bad{background:#b3261e}
 code{font-size:.9em}.muted{color:#777}
 .photo{position:relative;overflow:hidden;background:#111}.photo img,.photo svg{position:absolute}.photo svg{left:0;top:0}";
-
-pub(super) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
 
 fn badge(outcome: Outcome) -> String {
     let class = match outcome {

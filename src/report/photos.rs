@@ -10,6 +10,7 @@ use std::fmt::Write;
 use nalgebra::{Point3, Vector3};
 
 use super::perception::PerceptionRecord;
+use super::svg::escape;
 use super::types::{Report, TargetReport};
 use crate::observe::camera_fk;
 use crate::robot::{Chain, Intrinsics, Iso};
@@ -78,13 +79,13 @@ fn figure(page: &mut String, f: &Photo<'_>, k: &Intrinsics) {
          <figcaption>{caption}</figcaption></figure>",
         dw = WIDTH,
         dh = h * s,
-        src = super::html::escape(f.src),
-        alt = super::html::escape(&f.caption),
+        src = escape(f.src),
+        alt = escape(&f.caption),
         l = -x * s,
         t = -y * s,
         iw = f64::from(k.width) * s,
         overlay = f.overlay,
-        caption = super::html::escape(&f.caption),
+        caption = escape(&f.caption),
     );
 }
 

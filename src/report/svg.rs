@@ -214,3 +214,11 @@ pub mod wireframe {
         out
     }
 }
+
+/// Escapes text for HTML and SVG.
+pub(super) fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}

@@ -203,7 +203,7 @@ fn a_perceived_mission_runs_against_a_separate_agent_process() {
         assert!(look.perception.estimate.is_some(), "{}", t.id);
         // The images that crossed Zenoh are on disk, as PNG.
         for image in &survey.images {
-            let bytes = std::fs::read(image).expect("capture written");
+            let bytes = std::fs::read(dir.join(image)).expect("capture written");
             assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
         }
     }
