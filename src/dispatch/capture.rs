@@ -169,6 +169,19 @@ impl CaptureResult {
         }
     }
 
+    /// The image's PNG bytes as they came (checked on arrival; not decoded here).
+    ///
+    /// # Errors
+    /// [`DecodeError::Base64`] when the field is not base64.
+    pub fn image_png_bytes(&self) -> Result<Vec<u8>, DecodeError> {
+        STANDARD
+            .decode(&self.image_png)
+            .map_err(|e| DecodeError::Base64 {
+                what: "image",
+                reason: e.to_string(),
+            })
+    }
+
     /// Decodes the image and the masks of `target_id`.
     ///
     /// # Errors

@@ -119,7 +119,8 @@ pub fn check_execution(
 }
 
 /// Checks the answer to `request`: for a capture, the joint state, the intrinsics and every
-/// image (decoded in full, at the camera's size).
+/// image's PNG header (a PNG at the camera's size; the pixels are decoded where they are used,
+/// and a PNG that fails there is a dispatch failure too).
 ///
 /// # Errors
 /// The first problem found.
@@ -184,9 +185,10 @@ fn image(field: &str, base64: &str, camera: &Intrinsics) -> Result<(), ReplyErro
     let bytes = STANDARD
         .decode(base64)
         .map_err(|e| failed(format!("not base64: {e}")))?;
-    let decoded = image::load_from_memory_with_format(&bytes, ImageFormat::Png)
-        .map_err(|e| failed(e.to_string()))?;
-    let (width, height) = (decoded.width(), decoded.height());
+    let (width, height) =
+        image::ImageReader::with_format(std::io::Cursor::new(bytes), ImageFormat::Png)
+            .into_dimensions()
+            .map_err(|e| failed(e.to_string()))?;
     if (width, height) != (camera.width, camera.height) {
         return Err(ReplyError::ImageSize {
             field: field.to_owned(),

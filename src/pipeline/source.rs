@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use image::{GrayImage, RgbImage};
 use nalgebra::{Unit, Vector3};
 
-use crate::dispatch::{CaptureResult, DispatchFailure};
+use crate::dispatch::{CaptureResult, DecodeError, DispatchFailure};
 use crate::mission::{Mission, TargetTask};
 use crate::observe::{Target, camera_fk, target_transform};
 use crate::perceive::{BottomPrior, Failure, Inputs, axis_from_bottom, perceive};
@@ -217,24 +217,31 @@ pub fn from_capture(
     folder: &ImageFolder,
     prior: Option<&Target>,
 ) -> Resolved {
-    let decoded = capture.decode(&task.id);
     let names = [
         "image.png".to_owned(),
         format!("{}_body.png", task.id),
         format!("{}_rim.png", task.id),
     ];
+    // The header was checked on arrival; pixels that do not decode are the platform's fault.
+    let inputs = match capture.decode(&task.id) {
+        Ok((rgb, body, opening)) => {
+            if let Some(dir) = folder.target_dir() {
+                save_images(&dir, &names, &rgb, &body, &opening);
+            }
+            let inputs = Inputs { rgb, body, opening };
+            inputs.check().map(|()| inputs)
+        }
+        Err(e @ (DecodeError::Base64 { .. } | DecodeError::Png { .. })) => {
+            return Resolved::failed(SourceFailure::Dispatch(DispatchFailure {
+                message: format!(
+                    "the platform's capture {} is unusable: {e}",
+                    capture.request_id
+                ),
+            }));
+        }
+        Err(e @ DecodeError::NoMasks { .. }) => Err(Failure::Input(e.to_string())),
+    };
     let paths = names.clone().map(|n| folder.recorded(&n));
-    let inputs =
-        decoded
-            .map_err(|e| Failure::Input(e.to_string()))
-            .and_then(|(rgb, body, opening)| {
-                if let Some(dir) = folder.target_dir() {
-                    save_images(&dir, &names, &rgb, &body, &opening);
-                }
-                let inputs = Inputs { rgb, body, opening };
-                inputs.check()?;
-                Ok(inputs)
-            });
     let shot = Shot {
         joints: &capture.joints_rad,
         source: "capture",

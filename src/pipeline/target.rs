@@ -139,14 +139,12 @@ impl Runner<'_> {
             return (!image.is_empty()).then(|| image.clone());
         }
         let label = format!("final-{}", task.id);
-        let capture = self.capture(&label).ok()?;
-        let (rgb, _, _) = capture.decode(&task.id).ok()?;
+        // The PNG as it came (its header was checked on arrival): no decode, no re-encode.
+        let png = self.capture(&label).ok()?.image_png_bytes().ok()?;
         let folder = self.image_folder("captures", &label);
         if let Some(dir) = folder.target_dir() {
-            let saved = std::fs::create_dir_all(&dir).and_then(|()| {
-                rgb.save(dir.join("image.png"))
-                    .map_err(std::io::Error::other)
-            });
+            let saved = std::fs::create_dir_all(&dir)
+                .and_then(|()| std::fs::write(dir.join("image.png"), png));
             if let Err(e) = saved {
                 tracing::warn!("cannot save the final image of {}: {e}", task.id);
                 return None;

@@ -202,7 +202,7 @@ fn a_capture_reply_that_is_not_this_camera_s_is_a_dispatch_failure() {
         (Lie::CaptureWrongRequest, "request_id is `another-request`"),
         (Lie::CaptureNan, "at `joints_rad[1]`: invalid type: null"),
         (Lie::CaptureSmallImage, "image_png is 64×48 px"),
-        (Lie::CaptureBrokenPng, "image_png:"),
+        (Lie::CaptureBrokenPng, "is unusable: image:"),
     ] {
         let report = run_against("tests/fixtures/missions/one_capture.yaml", lie);
         let t = &report.targets[0];
