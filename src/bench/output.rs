@@ -8,6 +8,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::aggregate::{Row, success_by_bin};
+use super::strategies::Strategy;
 use super::trial::{Stage, TrialRecord};
 use crate::report::write_atomic;
 
@@ -63,6 +64,12 @@ pub fn markdown(rows: &[Row], records: &[TrialRecord], n: usize) -> String {
             opt(r.visibility_pct, 2),
             r.successes,
             r.executed
+        );
+    }
+    if rows.iter().any(|r| r.label == Strategy::Oracle.label()) {
+        let _ = writeln!(
+            out,
+            "\nThe feasibility oracle is a sampled feasibility estimate (the proposed method with many seeds over the whole joint range): at least that many configurations admit a view; it bounds no method."
         );
     }
     let _ = writeln!(out, "\nWhere the trials stopped:\n");

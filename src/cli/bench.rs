@@ -53,9 +53,9 @@ pub fn run(
     };
     write_all(&dir, &output, &text).map_err(|e| Failure::write(&dir, e))?;
     println!(
-        "\n{n} configurations × {} strategies ({:?} visibility) in {:.1} s on {jobs} threads; files: {}/bench.{{md,json,csv,html}}",
+        "\n{n} configurations × {} strategies (`{}` visibility) in {:.1} s on {jobs} threads; files: {}/bench.{{md,json,csv,html}}",
         strategies.len(),
-        mission.defaults.visibility_model,
+        mission.defaults.visibility_model.name(),
         run.wall_s,
         dir.display()
     );

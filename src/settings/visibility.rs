@@ -16,3 +16,13 @@ pub enum VisibilityModel {
     /// image by the margin; the search then keeps the whole bottom circle in the image.
     InImage,
 }
+
+impl VisibilityModel {
+    /// The name the spec uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Aperture => "aperture",
+            Self::InImage => "in_image",
+        }
+    }
+}
