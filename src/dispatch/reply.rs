@@ -95,19 +95,8 @@ pub fn check_execution(
     result: &ExecutionResult,
     chain: &Chain,
 ) -> Result<(), ReplyError> {
-    if result.protocol != PROTOCOL_VERSION {
-        return Err(ReplyError::Protocol {
-            got: result.protocol,
-        });
-    }
-    if result.plan_id != plan.plan_id {
-        return Err(ReplyError::Mismatch {
-            field: "plan_id",
-            sent: plan.plan_id.clone(),
-            got: result.plan_id.clone(),
-            message: result.message.clone(),
-        });
-    }
+    let sent = ("plan_id", plan.plan_id.as_str());
+    answers(sent, (result.protocol, &result.plan_id), &result.message)?;
     let still = matches!(
         result.status,
         ExecutionStatus::Refused | ExecutionStatus::Busy | ExecutionStatus::Conflict
@@ -130,19 +119,8 @@ pub fn check_capture(
     chain: &Chain,
     camera: &Intrinsics,
 ) -> Result<(), ReplyError> {
-    if result.protocol != PROTOCOL_VERSION {
-        return Err(ReplyError::Protocol {
-            got: result.protocol,
-        });
-    }
-    if result.request_id != request.request_id {
-        return Err(ReplyError::Mismatch {
-            field: "request_id",
-            sent: request.request_id.clone(),
-            got: result.request_id.clone(),
-            message: result.message.clone(),
-        });
-    }
+    let sent = ("request_id", request.request_id.as_str());
+    answers(sent, (result.protocol, &result.request_id), &result.message)?;
     if result.status != CaptureStatus::Captured {
         return Ok(());
     }
@@ -167,6 +145,26 @@ pub fn check_capture(
             &m.rim_png,
             camera,
         )?;
+    }
+    Ok(())
+}
+
+/// Whether a reply `(protocol, id)` answers the `(field, id)` sent, in this protocol.
+fn answers(
+    (field, sent): (&'static str, &str),
+    (protocol, got): (u32, &str),
+    message: &Option<String>,
+) -> Result<(), ReplyError> {
+    if protocol != PROTOCOL_VERSION {
+        return Err(ReplyError::Protocol { got: protocol });
+    }
+    if got != sent {
+        return Err(ReplyError::Mismatch {
+            field,
+            sent: sent.to_owned(),
+            got: got.to_owned(),
+            message: message.clone(),
+        });
     }
     Ok(())
 }

@@ -89,16 +89,17 @@ impl Runner<'_> {
             check: None,
             note: None,
         };
+        let keep_first = |mut record: SecondLook, why: String| {
+            record.note = Some(why);
+            Look {
+                record,
+                capture_s,
+                next: LookNext::KeepFirst,
+            }
+        };
         let closer = match closer {
             Ok(t) => t,
-            Err(why) => {
-                record.note = Some(why.to_string());
-                return Look {
-                    record,
-                    capture_s,
-                    next: LookNext::KeepFirst,
-                };
-            }
+            Err(why) => return keep_first(record, why.to_string()),
         };
         // The closer view fixes the centre (its error grows with depth²); the axis comes from
         // the more oblique view (an ellipse near a circle leaves the tilt ill-conditioned, and
@@ -129,14 +130,7 @@ impl Runner<'_> {
         // re-solved toward its centre.
         let here = match self.check(task, &closer, &q) {
             Ok(v) => v,
-            Err(why) => {
-                record.note = Some(why.to_string());
-                return Look {
-                    record,
-                    capture_s,
-                    next: LookNext::KeepFirst,
-                };
-            }
+            Err(why) => return keep_first(record, why.to_string()),
         };
         let c = &task.constraints;
         let stay = here.success
