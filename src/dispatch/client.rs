@@ -12,7 +12,7 @@ use zenoh::sample::SampleKind;
 use zenoh::session::Session;
 
 use super::capture::{CaptureRequest, CaptureResult};
-use super::messages::{ExecutionResult, Plan};
+use super::messages::{ExecutionResult, JointState, Plan};
 use super::runner::{DispatchFailure, Executor};
 use super::transport::Keys;
 
@@ -194,6 +194,18 @@ impl Executor for ZenohExecutor {
     fn capture(&mut self, request: &CaptureRequest) -> Result<CaptureResult, DispatchFailure> {
         let key = self.keys.capture();
         self.request(&key, request, self.settings.query_timeout)?
+            .ok_or_else(|| DispatchFailure {
+                message: format!(
+                    "no answer from `{key}` in {} attempts",
+                    self.settings.retries + 1
+                ),
+            })
+    }
+
+    fn state(&mut self) -> Result<JointState, DispatchFailure> {
+        let key = self.keys.state();
+        let request = serde_json::json!({ "protocol": super::PROTOCOL_VERSION });
+        self.request(&key, &request, self.settings.query_timeout)?
             .ok_or_else(|| DispatchFailure {
                 message: format!(
                     "no answer from `{key}` in {} attempts",

@@ -25,7 +25,9 @@ pub use driver::{CaptureError, Driver};
 pub use messages::{
     ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, TrackingStats, now_unix_s,
 };
-pub use reply::{MEASURED_LIMIT_TOLERANCE_RAD, ReplyError, check_capture, check_execution};
+pub use reply::{
+    MEASURED_LIMIT_TOLERANCE_RAD, ReplyError, check_capture, check_execution, check_joint_state,
+};
 pub use runner::{DispatchFailure, Executor};
 pub use serve::AgentServer;
 pub use transport::{Endpoints, Keys, TransportError, free_loopback_port, open, session_config};

@@ -9,7 +9,7 @@ use base64::engine::general_purpose::STANDARD;
 use image::ImageFormat;
 
 use super::capture::{CaptureRequest, CaptureResult, CaptureStatus};
-use super::messages::{ExecutionResult, ExecutionStatus, PROTOCOL_VERSION, Plan};
+use super::messages::{ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan};
 use crate::robot::{Chain, Intrinsics, JointStateError};
 
 /// How far beyond a joint limit a measured state may sit (tracking noise at a limit), rad.
@@ -67,6 +67,14 @@ pub enum ReplyError {
         expected_width: u32,
         /// The intrinsics' height.
         expected_height: u32,
+    },
+    /// The joint names are not the robot's, in its order.
+    #[error("joint names {got:?}, the robot's are {expected:?}")]
+    JointNames {
+        /// The reply's.
+        got: Vec<String>,
+        /// The robot's.
+        expected: Vec<String>,
     },
     /// The reply's intrinsics are not the robot's.
     #[error("intrinsics {got:?} differ from the robot's {expected:?}")]
@@ -147,6 +155,22 @@ pub fn check_capture(
         )?;
     }
     Ok(())
+}
+
+/// Checks a joint state the platform reports: this robot's joint names in its order, one
+/// finite value per joint within the limits (+ the tolerance).
+///
+/// # Errors
+/// The first problem found.
+pub fn check_joint_state(state: &JointState, chain: &Chain) -> Result<(), ReplyError> {
+    let expected = chain.joint_names();
+    if state.names != expected {
+        return Err(ReplyError::JointNames {
+            got: state.names.clone(),
+            expected,
+        });
+    }
+    self::state("position_rad", &state.position_rad, chain)
 }
 
 /// Whether a reply `(protocol, id)` answers the `(field, id)` sent, in this protocol.

@@ -2,7 +2,7 @@
 
 use super::agent::AgentCore;
 use super::capture::{CaptureRequest, CaptureResult};
-use super::messages::{ExecutionResult, Plan};
+use super::messages::{ExecutionResult, JointState, Plan, now_unix_s};
 
 /// A dispatch failure: the plan did not reach the platform, or no answer came back.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -25,6 +25,17 @@ pub trait Executor {
     /// # Errors
     /// A [`DispatchFailure`] when no answer came back.
     fn capture(&mut self, request: &CaptureRequest) -> Result<CaptureResult, DispatchFailure>;
+
+    /// The platform's measured joint state now, which the run starts from.
+    ///
+    /// # Errors
+    /// A [`DispatchFailure`] when the platform cannot tell (the default: an executor that
+    /// cannot ask; the run then starts from the spec's start posture and says so).
+    fn state(&mut self) -> Result<JointState, DispatchFailure> {
+        Err(DispatchFailure {
+            message: "this executor cannot read the platform's state".to_owned(),
+        })
+    }
 }
 
 impl Executor for AgentCore {
@@ -34,5 +45,14 @@ impl Executor for AgentCore {
 
     fn capture(&mut self, request: &CaptureRequest) -> Result<CaptureResult, DispatchFailure> {
         Ok(AgentCore::capture(self, request))
+    }
+
+    fn state(&mut self) -> Result<JointState, DispatchFailure> {
+        Ok(JointState {
+            plan_id: String::new(),
+            stamp_unix_s: now_unix_s(),
+            names: self.info().joint_names.clone(),
+            position_rad: AgentCore::state(self),
+        })
     }
 }

@@ -12,7 +12,9 @@ use zenoh::session::Session;
 
 use super::agent::AgentCore;
 use super::capture::{CaptureRequest, CaptureResult, CaptureStatus};
-use super::messages::{ExecutionResult, ExecutionStatus, PROTOCOL_VERSION, Plan, now_unix_s};
+use super::messages::{
+    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, now_unix_s,
+};
 use super::transport::{Keys, TransportError};
 
 /// A serving agent; dropping it withdraws the token and closes the session.
@@ -22,6 +24,7 @@ pub struct AgentServer {
     _token: LivelinessToken,
     _execute: Queryable<()>,
     _capture: Queryable<()>,
+    _state: Queryable<()>,
     _cancel: Subscriber<()>,
     session: Session,
 }
@@ -95,6 +98,19 @@ impl AgentServer {
                 ),
             },
         )?;
+        let state_core = core.clone();
+        let state = serve_json(
+            &session,
+            keys.state(),
+            limit,
+            // The request carries nothing: any payload gets the state.
+            move |_: Result<serde_json::Value, _>| JointState {
+                plan_id: String::new(),
+                stamp_unix_s: now_unix_s(),
+                names: state_core.info().joint_names.clone(),
+                position_rad: state_core.state(),
+            },
+        )?;
         let cancel_core = core.clone();
         let cancel = session
             .declare_subscriber(keys.cancel())
@@ -115,6 +131,7 @@ impl AgentServer {
             _token: token,
             _execute: execute,
             _capture: capture,
+            _state: state,
             _cancel: cancel,
             session,
         })

@@ -59,6 +59,11 @@ impl Keys {
     pub fn capture(&self) -> String {
         self.key("capture")
     }
+
+    /// Query: the arm's measured joint state now (a [`super::JointState`]).
+    pub fn state(&self) -> String {
+        self.key("state")
+    }
 }
 
 /// Where a session listens and connects, and an optional Zenoh configuration file (JSON5) for

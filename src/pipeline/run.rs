@@ -7,12 +7,12 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::collision::{CollisionWorld, MatrixError};
-use crate::dispatch::{Executor, PlatformInfo, now_unix_s};
+use crate::dispatch::{DispatchFailure, Executor, PlatformInfo, check_joint_state, now_unix_s};
 use crate::mission::Mission;
 use crate::platform::Obstacle;
 use crate::report::{
-    Outcome, PoseReport, REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SpecRef, Summary,
-    WriteError, summarize, write_report,
+    Outcome, PoseReport, REPORT_SCHEMA_VERSION, Report, RobotReport, SceneObject, SpecRef,
+    StartSource, Summary, WriteError, summarize, write_report,
 };
 use crate::settings::PlannerSettings;
 
@@ -114,7 +114,7 @@ pub fn run_mission(mission: &Mission, options: RunOptions<'_>) -> Result<Report,
         started: Instant::now(),
         plans: 0,
     };
-    let mut current = mission.start.clone();
+    let mut current = runner.start_state();
     if let Some(survey) = &mission.survey {
         (runner.progress)(Event::Survey);
         let motion = runner.move_to("survey", survey, &current, 0);
@@ -146,6 +146,33 @@ pub fn run_mission(mission: &Mission, options: RunOptions<'_>) -> Result<Report,
     Ok(runner.report)
 }
 
+impl Runner<'_> {
+    /// The state the run starts from: the platform's measured one (the arm may be anywhere,
+    /// e.g. where the last mission left it), else the spec's `start`, recorded either way.
+    fn start_state(&mut self) -> Vec<f64> {
+        let chain = &self.mission.robot.chain;
+        let measured = self.executor.state().and_then(|s| {
+            check_joint_state(&s, chain)
+                .map(|()| s.position_rad)
+                .map_err(|e| DispatchFailure {
+                    message: format!("the platform's state is unusable: {e}"),
+                })
+        });
+        let (q, source, note) = match measured {
+            Ok(q) => (q, StartSource::Platform, None),
+            Err(why) => (
+                self.mission.start.clone(),
+                StartSource::Spec,
+                Some(format!("{why}; started from the spec's `start`")),
+            ),
+        };
+        self.report.start_joints_rad = q.clone();
+        self.report.start_source = source;
+        self.report.start_note = note;
+        q
+    }
+}
+
 fn empty_report(mission: &Mission, scene: &[Obstacle], run_id: &str) -> Report {
     let chain = &mission.robot.chain;
     Report {
@@ -171,6 +198,8 @@ fn empty_report(mission: &Mission, scene: &[Obstacle], run_id: &str) -> Report {
         },
         world_from_base: PoseReport::from(&mission.platform.world_from_base),
         start_joints_rad: mission.start.clone(),
+        start_source: StartSource::Spec,
+        start_note: None,
         survey: None,
         captures: Vec::new(),
         scene: scene

@@ -25,7 +25,7 @@ pub use pose::PoseReport;
 pub use summary::summary_table;
 pub use types::{
     CandidateEntry, CavityReport, LookDecision, MotionReport, Outcome, REPORT_SCHEMA_VERSION,
-    Report, RobotReport, SceneObject, SecondLook, SpecRef, StageTimings, Summary, TargetBase,
-    TargetReport,
+    Report, RobotReport, SceneObject, SecondLook, SpecRef, StageTimings, StartSource, Summary,
+    TargetBase, TargetReport,
 };
 pub use write::{WriteError, write_atomic, write_report};

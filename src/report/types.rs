@@ -45,8 +45,15 @@ pub struct Report {
     pub robot: RobotReport,
     /// Pose of the robot base in the world frame.
     pub world_from_base: PoseReport,
-    /// q0, rad.
+    /// q0, rad: where the run started from (see `start_source`).
     pub start_joints_rad: Vec<f64>,
+    /// Where q0 came from: the platform's measured state, or the spec's `start` when the
+    /// platform could not tell (then `start_note` says why).
+    #[serde(default)]
+    pub start_source: StartSource,
+    /// Why the run started from the spec's `start`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_note: Option<String>,
     /// The motion to the survey posture, when the mission has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub survey: Option<MotionReport>,
@@ -155,6 +162,19 @@ pub struct CavityReport {
     pub outer_radius_m: f64,
     /// L, m.
     pub length_m: f64,
+}
+
+/// Where a run's start state came from.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum StartSource {
+    /// The platform's measured joint state, read before the first motion.
+    #[default]
+    Platform,
+    /// The spec's `start` posture.
+    Spec,
 }
 
 /// The target in the base frame after the camera-side consistency check.

@@ -15,7 +15,7 @@ use cylrun::dispatch::{
 use cylrun::mission::{Mission, load_mission};
 use cylrun::pipeline::platform_info;
 use cylrun::plan::TimedWaypoint;
-use cylrun::report::{Outcome, Report};
+use cylrun::report::{Outcome, Report, StartSource};
 use cylrun::settings::ExecutionSettings;
 use cylrun::sim::SimulatedArm;
 
@@ -515,4 +515,40 @@ fn the_shipped_acl_lets_the_runner_capture_and_a_denied_capture_is_a_dispatch_fa
         "{:?}",
         report.targets.iter().map(|t| t.outcome).collect::<Vec<_>>()
     );
+}
+
+#[test]
+fn a_second_mission_against_the_same_agent_starts_where_the_arm_is() {
+    let agent = spawn_agent(&["--realtime", "0"]);
+    let m = mission("tests/fixtures/missions/remote_minimal.yaml");
+    let mut reports = Vec::new();
+    for run in ["first", "second"] {
+        let dir = scratch(&format!("dispatch-twice-{run}"));
+        let out = run_bounded(
+            &[
+                "tests/fixtures/missions/remote_minimal.yaml",
+                "--connect",
+                &agent.endpoint,
+                "--out",
+                &dir.display().to_string(),
+            ],
+            Duration::from_secs(60),
+        );
+        assert_exit(&out, 0);
+        reports.push(read_report(&dir).expect("report"));
+    }
+    let (first, second) = (&reports[0], &reports[1]);
+    // Both read the arm's state before planning: the first finds it at the spec's start (a
+    // fresh agent), the second where the first mission left it — not at `stowed`.
+    assert_eq!(first.start_source, StartSource::Platform);
+    assert_eq!(first.start_joints_rad, m.start);
+    assert_eq!(second.start_source, StartSource::Platform);
+    let left = &first.targets[0]
+        .executed
+        .as_ref()
+        .expect("moved")
+        .achieved_joints_rad;
+    assert_eq!(&second.start_joints_rad, left);
+    assert_ne!(second.start_joints_rad, m.start);
+    assert_eq!(second.targets[0].outcome, Outcome::Success);
 }

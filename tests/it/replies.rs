@@ -7,7 +7,8 @@ use std::time::Duration;
 
 use cylrun::dispatch::{
     AgentCore, CaptureRequest, CaptureResult, ClientSettings, DispatchFailure, Endpoints,
-    ExecutionResult, Executor, Keys, Plan, ZenohExecutor, free_loopback_port, open,
+    ExecutionResult, Executor, JointState, Keys, Plan, ZenohExecutor, free_loopback_port,
+    now_unix_s, open,
 };
 use cylrun::mission::Mission;
 use cylrun::pipeline::{RunOptions, run_mission};
@@ -108,7 +109,7 @@ fn liar(m: &Mission, lie: Lie) -> Liar {
         })
         .wait()
         .expect("execute");
-    let core = honest;
+    let core = honest.clone();
     let capture_queryable = session
         .declare_queryable(keys.capture())
         .callback(move |query| {
@@ -123,6 +124,25 @@ fn liar(m: &Mission, lie: Lie) -> Liar {
         })
         .wait()
         .expect("capture");
+    let core = honest.clone();
+    let names = m.robot.chain.joint_names();
+    let state_queryable = session
+        .declare_queryable(keys.state())
+        .callback(move |query| {
+            let state = JointState {
+                plan_id: String::new(),
+                stamp_unix_s: now_unix_s(),
+                names: names.clone(),
+                position_rad: core.state(),
+            };
+            let body = serde_json::to_vec(&state).expect("json");
+            query
+                .reply(query.key_expr().clone(), body)
+                .wait()
+                .expect("reply");
+        })
+        .wait()
+        .expect("state");
     let token = session
         .liveliness()
         .declare_token(keys.agent())
@@ -132,7 +152,7 @@ fn liar(m: &Mission, lie: Lie) -> Liar {
         endpoint,
         _session: session,
         _held: held,
-        _declared: (token, vec![execute, capture_queryable]),
+        _declared: (token, vec![execute, capture_queryable, state_queryable]),
     }
 }
 
@@ -145,9 +165,14 @@ fn run_against(spec: &str, lie: Lie) -> Report {
         ..Endpoints::default()
     })
     .expect("runner session");
+    // Long enough for a render on a loaded machine; the silent agent waits it out once.
+    let query_timeout = match lie {
+        Lie::Silent => Duration::from_millis(500),
+        _ => Duration::from_secs(10),
+    };
     let settings = ClientSettings {
         connect_timeout: Duration::from_secs(5),
-        query_timeout: Duration::from_millis(500),
+        query_timeout,
         retries: 0,
     };
     let keys = Keys::new("cylrun", &m.platform.name);
