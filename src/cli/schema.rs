@@ -3,7 +3,9 @@
 use std::path::Path;
 
 use super::{Exit, Failure};
-use crate::dispatch::{CaptureRequest, CaptureResult, ExecutionResult, JointState, Plan};
+use crate::dispatch::{
+    CaptureRequest, CaptureResult, ExecutionResult, JointState, Plan, PlanStatus, StatusRequest,
+};
 use crate::dsl::{MissionSpec, PlatformSpec, schema_of};
 use crate::report::Report;
 
@@ -21,6 +23,8 @@ pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {
         ("joint_state.schema.json", schema_of::<JointState>()),
         ("capture_request.schema.json", schema_of::<CaptureRequest>()),
         ("capture_result.schema.json", schema_of::<CaptureResult>()),
+        ("status_request.schema.json", schema_of::<StatusRequest>()),
+        ("plan_status.schema.json", schema_of::<PlanStatus>()),
     ]
 }
 

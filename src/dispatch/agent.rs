@@ -11,7 +11,8 @@ use sha2::Digest;
 use super::check::{PlatformInfo, check_plan};
 use super::driver::Driver;
 use super::messages::{
-    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, now_unix_s,
+    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlanState, PlanStatus,
+    now_unix_s,
 };
 
 /// One platform's agent logic.
@@ -19,17 +20,25 @@ pub struct AgentCore {
     driver: Mutex<Box<dyn Driver>>,
     info: PlatformInfo,
     busy: AtomicBool,
+    /// The plan id executing now.
+    executing: Mutex<Option<String>>,
     cancel: Arc<AtomicBool>,
     /// Every executed plan id with the digest of its content and its result.
     done: Mutex<HashMap<String, (String, ExecutionResult)>>,
 }
 
 /// Frees the execution slot when dropped: on every path out of an execution, a panic included.
-struct Slot<'a>(&'a AtomicBool);
+struct Slot<'a> {
+    busy: &'a AtomicBool,
+    executing: &'a Mutex<Option<String>>,
+}
 
 impl Drop for Slot<'_> {
     fn drop(&mut self) {
-        self.0.store(false, Ordering::SeqCst);
+        if let Ok(mut executing) = self.executing.lock() {
+            *executing = None;
+        }
+        self.busy.store(false, Ordering::SeqCst);
     }
 }
 
@@ -55,6 +64,7 @@ impl AgentCore {
             driver: Mutex::new(driver),
             info,
             busy: AtomicBool::new(false),
+            executing: Mutex::new(None),
             cancel: Arc::new(AtomicBool::new(false)),
             done: Mutex::new(HashMap::new()),
         }
@@ -96,6 +106,36 @@ impl AgentCore {
             .try_lock()
             .map(|d| d.state())
             .unwrap_or_default()
+    }
+
+    /// What became of `plan_id`: finished (with the stored result), executing, or unknown to
+    /// this agent (never arrived, or refused: nothing moved). The stored result is the one a
+    /// retry would get (`replayed: true`).
+    pub fn status(&self, plan_id: &str) -> PlanStatus {
+        let stored = self
+            .done
+            .lock()
+            .ok()
+            .and_then(|d| d.get(plan_id).map(|(_, result)| result.clone()));
+        let executing = self
+            .executing
+            .lock()
+            .is_ok_and(|e| e.as_deref() == Some(plan_id));
+        let state = match (&stored, executing) {
+            (Some(_), _) => PlanState::Finished,
+            (None, true) => PlanState::Executing,
+            (None, false) => PlanState::Unknown,
+        };
+        PlanStatus {
+            protocol: PROTOCOL_VERSION,
+            plan_id: plan_id.to_owned(),
+            state,
+            result: stored.map(|result| ExecutionResult {
+                replayed: true,
+                ..result
+            }),
+            measured_rad: self.state_if_idle(),
+        }
     }
 
     /// Captures an image at the current state (refused while a plan executes).
@@ -160,7 +200,13 @@ impl AgentCore {
                 "another plan is executing; one plan at a time".to_owned(),
             );
         }
-        let _slot = Slot(&self.busy);
+        let _slot = Slot {
+            busy: &self.busy,
+            executing: &self.executing,
+        };
+        if let Ok(mut executing) = self.executing.lock() {
+            *executing = Some(plan.plan_id.clone());
+        }
         let run = std::panic::AssertUnwindSafe(|| self.execute_exclusive(plan, publish));
         let result = std::panic::catch_unwind(run).unwrap_or_else(|panic| {
             let why = panic

@@ -1,6 +1,7 @@
 //! The runner side over Zenoh: wait for the agent's liveliness token, send each plan as an
-//! `execute` query with a timeout, retry with the same plan id, and fail the dispatch when the
-//! token disappears during execution.
+//! `execute` query with a timeout, retry with the same plan id, ask the agent what became of the
+//! plan when no attempt was answered, and fail the dispatch when the token disappears during
+//! execution.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -12,7 +13,9 @@ use zenoh::sample::SampleKind;
 use zenoh::session::Session;
 
 use super::capture::{CaptureRequest, CaptureResult};
-use super::messages::{ExecutionResult, JointState, Plan};
+use super::messages::{
+    ExecutionResult, JointState, PROTOCOL_VERSION, Plan, PlanState, PlanStatus, StatusRequest,
+};
 use super::runner::{DispatchFailure, Executor};
 use super::transport::Keys;
 
@@ -221,14 +224,71 @@ impl Executor for ZenohExecutor {
             })?;
         let timeout = duration.saturating_add(self.settings.query_timeout);
         let key = self.keys.execute();
-        self.request(&key, plan, timeout)?
-            .ok_or_else(|| DispatchFailure {
-                message: format!(
-                    "no answer from `{key}` in {} attempts (timeout {:.1} s each; plan {})",
-                    self.settings.retries + 1,
-                    timeout.as_secs_f64(),
-                    plan.plan_id
-                ),
+        if let Some(result) = self.request(&key, plan, timeout)? {
+            return Ok(result);
+        }
+        let unanswered = format!(
+            "no answer from `{key}` in {} attempts (timeout {:.1} s each; plan {})",
+            self.settings.retries + 1,
+            timeout.as_secs_f64(),
+            plan.plan_id
+        );
+        self.settle(plan, &unanswered)
+    }
+}
+
+impl ZenohExecutor {
+    /// After every `execute` attempt went unanswered, asks the agent what became of the plan
+    /// (the answer may have been lost while the arm moved): a finished plan's stored result is
+    /// the answer; a plan still executing is cancelled; either way the failure says whether the
+    /// arm may have moved.
+    fn settle(&self, plan: &Plan, unanswered: &str) -> Result<ExecutionResult, DispatchFailure> {
+        let request = StatusRequest {
+            protocol: PROTOCOL_VERSION,
+            plan_id: plan.plan_id.clone(),
+        };
+        let fail = |why: String| {
+            Err(DispatchFailure {
+                message: format!("{unanswered}; {why}"),
             })
+        };
+        let status: PlanStatus =
+            match self.request(&self.keys.status(), &request, self.settings.query_timeout) {
+                Ok(Some(status)) => status,
+                Ok(None) => {
+                    return fail("its status went unanswered too: the arm may have moved".into());
+                }
+                Err(e) => {
+                    return fail(format!(
+                        "its status query failed ({e}): the arm may have moved"
+                    ));
+                }
+            };
+        if status.plan_id != plan.plan_id {
+            return fail(format!(
+                "the status answered plan `{}`: the arm may have moved",
+                status.plan_id
+            ));
+        }
+        match (status.state, status.result) {
+            (PlanState::Finished, Some(result)) => {
+                tracing::warn!(
+                    "{unanswered}; the agent says it finished ({:?}): its stored result is used",
+                    result.status
+                );
+                Ok(result)
+            }
+            (PlanState::Executing, _) => {
+                let cancel = match self.cancel() {
+                    Ok(()) => "cancel sent".to_owned(),
+                    Err(e) => format!("cancel failed: {e}"),
+                };
+                fail(format!("the agent is still executing it: {cancel}"))
+            }
+            (PlanState::Finished, None) | (PlanState::Unknown, _) => fail(format!(
+                "the agent has no result for it: nothing moved (the arm is at {:?})",
+                status.measured_rad
+            )),
+        }
     }
 }

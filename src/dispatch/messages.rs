@@ -111,6 +111,45 @@ pub struct JointState {
     pub position_rad: Vec<f64>,
 }
 
+/// A runner's question after its `execute` attempts went unanswered: what became of this plan?
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StatusRequest {
+    /// Protocol version (1).
+    pub protocol: u32,
+    /// The plan asked about.
+    pub plan_id: String,
+}
+
+/// Where a plan stands on the agent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanState {
+    /// The agent has no record of it: it never arrived, or was refused (nothing moved).
+    Unknown,
+    /// It is executing now.
+    Executing,
+    /// It ended; `result` is the stored answer.
+    Finished,
+}
+
+/// The agent's answer to a [`StatusRequest`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlanStatus {
+    /// Protocol version (1).
+    pub protocol: u32,
+    /// The plan asked about.
+    pub plan_id: String,
+    /// Where it stands.
+    pub state: PlanState,
+    /// The stored result, when it finished.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub result: Option<ExecutionResult>,
+    /// The measured joint state when the agent answered (empty while a plan executes).
+    pub measured_rad: Vec<f64>,
+}
+
 /// Seconds since the Unix epoch.
 pub fn now_unix_s() -> f64 {
     std::time::SystemTime::now()

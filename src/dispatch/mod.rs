@@ -23,7 +23,8 @@ pub use client::{ClientSettings, ZenohExecutor};
 pub use connect::{ConnectError, DispatchOverrides, Link, connect};
 pub use driver::{CaptureError, Driver};
 pub use messages::{
-    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, TrackingStats, now_unix_s,
+    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlanState, PlanStatus,
+    StatusRequest, TrackingStats, now_unix_s,
 };
 pub use reply::{
     MEASURED_LIMIT_TOLERANCE_RAD, ReplyError, check_capture, check_execution, check_joint_state,

@@ -1,6 +1,7 @@
 //! The agent over Zenoh: declares the liveliness token, answers `execute` queries through the
 //! [`AgentCore`] (each query on its own thread, so a second concurrent plan is answered `busy`
-//! at once), publishes joint states while moving, listens for `cancel`.
+//! at once), answers `capture`, `state` and `status`, publishes joint states while moving,
+//! listens for `cancel`.
 
 use std::sync::Arc;
 
@@ -13,7 +14,7 @@ use zenoh::session::Session;
 use super::agent::AgentCore;
 use super::capture::{CaptureRequest, CaptureResult, CaptureStatus};
 use super::messages::{
-    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, now_unix_s,
+    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, StatusRequest, now_unix_s,
 };
 use super::transport::{Keys, TransportError};
 
@@ -25,6 +26,7 @@ pub struct AgentServer {
     _execute: Queryable<()>,
     _capture: Queryable<()>,
     _state: Queryable<()>,
+    _status: Queryable<()>,
     _cancel: Subscriber<()>,
     session: Session,
 }
@@ -111,6 +113,17 @@ impl AgentServer {
                 position_rad: state_core.state(),
             },
         )?;
+        let status_core = core.clone();
+        let status = serve_json(
+            &session,
+            keys.status(),
+            limit,
+            move |request: Result<StatusRequest, _>| match request {
+                Ok(request) => status_core.status(&request.plan_id),
+                // An unreadable question names no plan: none is known under it.
+                Err(_) => status_core.status(""),
+            },
+        )?;
         let cancel_core = core.clone();
         let cancel = session
             .declare_subscriber(keys.cancel())
@@ -132,6 +145,7 @@ impl AgentServer {
             _execute: execute,
             _capture: capture,
             _state: state,
+            _status: status,
             _cancel: cancel,
             session,
         })

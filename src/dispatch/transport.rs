@@ -9,6 +9,8 @@
 //! | `<prefix>/<platform>/cancel` | subscription | any payload: stop within a control period |
 //! | `<prefix>/<platform>/agent` | liveliness token | present while the agent serves |
 //! | `<prefix>/<platform>/capture` | queryable | request [`CaptureRequest`](super::CaptureRequest), reply [`CaptureResult`](super::CaptureResult) |
+//! | `<prefix>/<platform>/state` | queryable | any request, reply [`JointState`](super::JointState): the arm now |
+//! | `<prefix>/<platform>/status` | queryable | request [`StatusRequest`](super::StatusRequest), reply [`PlanStatus`](super::PlanStatus) |
 //!
 //! Payloads are JSON (UTF-8). Without a Zenoh configuration file, sessions are peers with
 //! multicast and gossip scouting off, so they only talk to the endpoints they are given.
@@ -63,6 +65,11 @@ impl Keys {
     /// Query: the arm's measured joint state now (a [`super::JointState`]).
     pub fn state(&self) -> String {
         self.key("state")
+    }
+
+    /// Query: what became of a plan (a [`super::PlanStatus`]).
+    pub fn status(&self) -> String {
+        self.key("status")
     }
 }
 

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use cylrun::dispatch::{
     AgentCore, AgentServer, Driver, Endpoints, ExecutionResult, ExecutionStatus, Executor,
-    JointState, Plan, PlatformInfo, free_loopback_port, now_unix_s, open,
+    JointState, Plan, PlanState, PlatformInfo, free_loopback_port, now_unix_s, open,
 };
 use cylrun::mission::Mission;
 use cylrun::pipeline::platform_info;
@@ -203,4 +203,37 @@ fn measured_states_never_leave_the_joint_limits() {
         }
         q = r.measured_final_rad;
     }
+}
+
+#[test]
+fn the_status_of_a_plan_says_whether_it_is_executing_finished_or_unknown() {
+    let m = mission("specs/minimal.yaml");
+    let core = Arc::new(agent(&m, 1.0));
+    let long = plan(&m, "long", &m.start, &near(&m), 1.5);
+    assert_eq!(core.status("long").state, PlanState::Unknown);
+    let running = {
+        let (core, long) = (core.clone(), long.clone());
+        std::thread::spawn(move || core.handle(&long, &mut |_| {}))
+    };
+    std::thread::sleep(Duration::from_millis(400));
+    let during = core.status("long");
+    assert_eq!(during.state, PlanState::Executing, "{during:?}");
+    assert!(during.result.is_none());
+    let answer = running.join().expect("thread");
+    let after = core.status("long");
+    assert_eq!(after.state, PlanState::Finished);
+    let stored = after.result.expect("stored");
+    assert!(stored.replayed);
+    assert_eq!(stored.measured_final_rad, answer.measured_final_rad);
+    assert_eq!(after.measured_rad, answer.measured_final_rad);
+    // A refused plan left no record: nothing moved under its id.
+    let stale = Plan {
+        created_unix_s: now_unix_s() - 3600.0,
+        ..plan(&m, "stale", &answer.measured_final_rad, &m.start, 1.0)
+    };
+    assert_eq!(
+        core.handle(&stale, &mut |_| {}).status,
+        ExecutionStatus::Refused
+    );
+    assert_eq!(core.status("stale").state, PlanState::Unknown);
 }

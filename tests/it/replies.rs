@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use cylrun::dispatch::{
     AgentCore, CaptureRequest, CaptureResult, ClientSettings, DispatchFailure, Endpoints,
-    ExecutionResult, Executor, JointState, Keys, Plan, ZenohExecutor, free_loopback_port,
-    now_unix_s, open,
+    ExecutionResult, Executor, JointState, Keys, Plan, StatusRequest, ZenohExecutor,
+    free_loopback_port, now_unix_s, open,
 };
 use cylrun::mission::Mission;
 use cylrun::pipeline::{RunOptions, run_mission};
@@ -30,7 +30,12 @@ enum Lie {
     NotANumber,
     BeyondLimits,
     Malformed,
+    /// Executes the plan, never answers, and has no status to give.
     Silent,
+    /// Executes the plan and never answers; its status tells the truth.
+    LostReply,
+    /// Never executes the plan nor answers; its status tells the truth.
+    Deaf,
     CaptureWrongRequest,
     CaptureNan,
     CaptureSmallImage,
@@ -96,8 +101,12 @@ fn liar(m: &Mission, lie: Lie) -> Liar {
         .callback(move |query| {
             let plan: Plan = serde_json::from_slice(&query.payload().expect("payload").to_bytes())
                 .expect("plan");
+            if matches!(lie, Lie::Deaf) {
+                hold.lock().expect("lock").push(query);
+                return;
+            }
             let answer = core.handle(&plan, &mut |_| {});
-            if matches!(lie, Lie::Silent) {
+            if matches!(lie, Lie::Silent | Lie::LostReply) {
                 hold.lock().expect("lock").push(query);
                 return;
             }
@@ -143,6 +152,24 @@ fn liar(m: &Mission, lie: Lie) -> Liar {
         })
         .wait()
         .expect("state");
+    let core = honest.clone();
+    let status_queryable = session
+        .declare_queryable(keys.status())
+        .callback(move |query| {
+            if matches!(lie, Lie::Silent) {
+                return;
+            }
+            let request: StatusRequest =
+                serde_json::from_slice(&query.payload().expect("payload").to_bytes())
+                    .expect("request");
+            let body = serde_json::to_vec(&core.status(&request.plan_id)).expect("json");
+            query
+                .reply(query.key_expr().clone(), body)
+                .wait()
+                .expect("reply");
+        })
+        .wait()
+        .expect("status");
     let token = session
         .liveliness()
         .declare_token(keys.agent())
@@ -152,7 +179,15 @@ fn liar(m: &Mission, lie: Lie) -> Liar {
         endpoint,
         _session: session,
         _held: held,
-        _declared: (token, vec![execute, capture_queryable, state_queryable]),
+        _declared: (
+            token,
+            vec![
+                execute,
+                capture_queryable,
+                state_queryable,
+                status_queryable,
+            ],
+        ),
     }
 }
 
@@ -167,7 +202,7 @@ fn run_against(spec: &str, lie: Lie) -> Report {
     .expect("runner session");
     // Long enough for a render on a loaded machine; the silent agent waits it out once.
     let query_timeout = match lie {
-        Lie::Silent => Duration::from_millis(500),
+        Lie::Silent | Lie::LostReply | Lie::Deaf => Duration::from_millis(500),
         _ => Duration::from_secs(10),
     };
     let settings = ClientSettings {
@@ -210,7 +245,15 @@ fn a_reply_that_does_not_answer_the_plan_is_a_dispatch_failure_naming_the_field(
             "measured_final_rad: joint `joint1` at 10.0000 rad",
         ),
         (Lie::Malformed, "unreadable answer"),
-        (Lie::Silent, "no answer from `cylrun/tabletop/execute`"),
+        (
+            Lie::Silent,
+            "no answer from `cylrun/tabletop/execute` in 1 attempts",
+        ),
+        (
+            Lie::Silent,
+            "its status went unanswered too: the arm may have moved",
+        ),
+        (Lie::Deaf, "the agent has no result for it: nothing moved"),
     ] {
         let report = run_against("specs/minimal.yaml", lie);
         let t = &report.targets[0];
@@ -219,6 +262,18 @@ fn a_reply_that_does_not_answer_the_plan_is_a_dispatch_failure_naming_the_field(
         assert!(reason.contains(says), "{lie:?}: {reason}");
         assert!(t.verification.is_none(), "{lie:?}: never verified");
     }
+}
+
+#[test]
+fn an_answer_lost_on_the_way_is_recovered_from_the_agent_s_status() {
+    // The arm moved and the answer never came: the runner asks what became of the plan and
+    // takes the agent's stored result, checked like any answer.
+    let report = run_against("specs/minimal.yaml", Lie::LostReply);
+    let t = &report.targets[0];
+    assert_eq!(t.outcome, Outcome::Success, "{t:?}");
+    let executed = t.executed.as_ref().expect("executed");
+    assert!(executed.replayed, "the stored result, not a fresh answer");
+    assert!(t.verification.as_ref().is_some_and(|v| v.success));
 }
 
 #[test]
