@@ -77,3 +77,10 @@ scene:
   - name: ground
     pose: { xyz: [0.0, 0.0, -0.01] }
     geometry: { box: { size: [4.0, 4.0, 0.02] } }
+# What the platform's agent accepts (these are the defaults; `cylrun agent` flags override).
+agent:
+  max_plan_age_s: 30          # plans older than this are stale
+  max_clock_skew_s: 2         # plans stamped further in the future are refused
+  max_plan_duration_s: 300    # five minutes
+  max_waypoints: 100000       # a 5-minute plan at 200 Hz has 60 000
+  max_payload_bytes: 16777216 # 16 MiB, refused unread beyond

@@ -38,24 +38,51 @@ pub struct AgentArgs {
     /// Seed of the tracking error.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Plans older than this are refused, s.
-    #[arg(long, default_value_t = 30.0)]
-    pub max_plan_age: f64,
-    /// Plans that last longer than this are refused, s.
-    #[arg(long, default_value_t = 300.0)]
-    pub max_plan_duration: f64,
-    /// Plans with more waypoints than this are refused.
-    #[arg(long, default_value_t = 100_000)]
-    pub max_waypoints: usize,
-    /// Plans created further in the future than this (clock skew) are refused, s.
-    #[arg(long, default_value_t = 2.0)]
-    pub max_clock_skew: f64,
-    /// Requests larger than this are refused unread, bytes.
-    #[arg(long, default_value_t = 16 << 20)]
-    pub max_payload_bytes: usize,
+    /// Plans older than this are refused, s (default: the platform file's `agent` section, else 30).
+    #[arg(long)]
+    pub max_plan_age: Option<f64>,
+    /// Plans that last longer than this are refused, s (default: the platform file, else 300).
+    #[arg(long)]
+    pub max_plan_duration: Option<f64>,
+    /// Plans with more waypoints than this are refused (default: the platform file, else 100 000).
+    #[arg(long)]
+    pub max_waypoints: Option<usize>,
+    /// Plans created further in the future than this (clock skew) are refused, s (default: the
+    /// platform file, else 2).
+    #[arg(long)]
+    pub max_clock_skew: Option<f64>,
+    /// Requests larger than this are refused unread, bytes (default: the platform file, else
+    /// 16 MiB).
+    #[arg(long)]
+    pub max_payload_bytes: Option<usize>,
     /// Simulate the eye-in-hand camera with this mission's true scene (answers `capture`).
     #[arg(long)]
     pub camera_scene: Option<PathBuf>,
+}
+
+/// Refuses bounds from the command line that no plan could meet or that are not numbers.
+fn check_bounds(info: &PlatformInfo) -> Result<(), Failure> {
+    let seconds = [
+        ("--max-plan-age", info.max_plan_age_s, false),
+        ("--max-plan-duration", info.max_plan_duration_s, false),
+        ("--max-clock-skew", info.max_clock_skew_s, true),
+    ];
+    for (flag, value, zero_ok) in seconds {
+        if !value.is_finite() || value < 0.0 || (value == 0.0 && !zero_ok) {
+            return Err(Failure::Input(format!(
+                "{flag} {value}: a finite number of seconds above zero is needed"
+            )));
+        }
+    }
+    for (flag, value) in [
+        ("--max-waypoints", info.max_waypoints),
+        ("--max-payload-bytes", info.max_payload_bytes),
+    ] {
+        if value == 0 {
+            return Err(Failure::Input(format!("{flag} 0 refuses every plan")));
+        }
+    }
+    Ok(())
 }
 
 /// Serves until the process is stopped.
@@ -67,14 +94,16 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
         ));
     };
     let dof = robot.model.chain.dof();
+    let file = PlatformInfo::of(&platform, &robot.model.chain);
     let info = PlatformInfo {
-        max_plan_age_s: args.max_plan_age,
-        max_plan_duration_s: args.max_plan_duration,
-        max_waypoints: args.max_waypoints,
-        max_clock_skew_s: args.max_clock_skew,
-        max_payload_bytes: args.max_payload_bytes,
-        ..PlatformInfo::of(&platform, &robot.model.chain)
+        max_plan_age_s: args.max_plan_age.unwrap_or(file.max_plan_age_s),
+        max_plan_duration_s: args.max_plan_duration.unwrap_or(file.max_plan_duration_s),
+        max_waypoints: args.max_waypoints.unwrap_or(file.max_waypoints),
+        max_clock_skew_s: args.max_clock_skew.unwrap_or(file.max_clock_skew_s),
+        max_payload_bytes: args.max_payload_bytes.unwrap_or(file.max_payload_bytes),
+        ..file
     };
+    check_bounds(&info)?;
     let model = ExecutionSettings {
         noise_std: vec![args.noise_std; dof],
         bias: vec![0.0; dof],

@@ -20,54 +20,30 @@ pub struct PlatformInfo {
     /// Plans older than this are refused, s.
     pub max_plan_age_s: f64,
     /// Plans created more than this in the future (by the agent's clock) are refused, s.
-    #[serde(default = "default_clock_skew")]
     pub max_clock_skew_s: f64,
     /// Plans that last longer than this are refused, s.
-    #[serde(default = "default_duration")]
     pub max_plan_duration_s: f64,
     /// Plans with more waypoints than this are refused.
-    #[serde(default = "default_waypoints")]
     pub max_waypoints: usize,
     /// Requests larger than this are refused before they are parsed, bytes.
-    #[serde(default = "default_payload")]
     pub max_payload_bytes: usize,
 }
 
-/// Default of [`PlatformInfo::max_clock_skew_s`]: two seconds.
-fn default_clock_skew() -> f64 {
-    2.0
-}
-
-/// Default of [`PlatformInfo::max_plan_duration_s`]: five minutes.
-fn default_duration() -> f64 {
-    300.0
-}
-
-/// Default of [`PlatformInfo::max_waypoints`]: 100 000 (a 5-minute plan sampled at 200 Hz
-/// has 60 000).
-fn default_waypoints() -> usize {
-    100_000
-}
-
-/// Default of [`PlatformInfo::max_payload_bytes`]: 16 MiB.
-fn default_payload() -> usize {
-    16 << 20
-}
-
 impl PlatformInfo {
-    /// The info of a compiled platform and its chain (plans older than 30 s are refused).
+    /// The info of a compiled platform and its chain, with the bounds of its `agent` section.
     pub fn of(platform: &crate::platform::Platform, chain: &crate::robot::Chain) -> Self {
+        let bounds = &platform.agent;
         Self {
             name: platform.name.clone(),
             joint_names: chain.joint_names(),
             lower_rad: chain.joints.iter().map(|j| j.lower).collect(),
             upper_rad: chain.joints.iter().map(|j| j.upper).collect(),
             velocity_rad_s: platform.limits.velocity_rad_s.clone(),
-            max_plan_age_s: 30.0,
-            max_clock_skew_s: default_clock_skew(),
-            max_plan_duration_s: default_duration(),
-            max_waypoints: default_waypoints(),
-            max_payload_bytes: default_payload(),
+            max_plan_age_s: bounds.max_plan_age_s,
+            max_clock_skew_s: bounds.max_clock_skew_s,
+            max_plan_duration_s: bounds.max_plan_duration_s,
+            max_waypoints: bounds.max_waypoints,
+            max_payload_bytes: bounds.max_payload_bytes,
         }
     }
 }

@@ -26,6 +26,32 @@ pub struct PlatformSpec {
     /// Static obstacles, in the world frame.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub scene: Vec<ObstacleSpec>,
+    /// What the platform's agent accepts; `cylrun agent` flags override each bound.
+    #[serde(default)]
+    pub agent: AgentLimitsSpec,
+}
+
+/// The bounds the agent puts on plans and requests; each defaults as documented.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AgentLimitsSpec {
+    /// Plans older than this are refused, s (default 30).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_plan_age_s: Option<f64>,
+    /// Plans created further in the future than this are refused, s (default 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_clock_skew_s: Option<f64>,
+    /// Plans that last longer than this are refused, s (default 300).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_plan_duration_s: Option<f64>,
+    /// Plans with more waypoints than this are refused (default 100 000).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 1))]
+    pub max_waypoints: Option<usize>,
+    /// Requests larger than this are refused unread, bytes (default 16 MiB).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 1))]
+    pub max_payload_bytes: Option<usize>,
 }
 
 /// Per-joint motion limits, in chain order. Velocity defaults to the URDF's limits.

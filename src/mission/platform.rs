@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use super::checks::Checker;
 use super::robot::{CompiledRobot, Layer, compile_robot, relative_to};
 use crate::dsl::{
-    ErrorKind, GeometrySpec, Loaded, ObstacleSpec, PlatformSpec, RobotSpec, SourceFile, SpecError,
-    load_platform_spec,
+    AgentLimitsSpec, ErrorKind, GeometrySpec, Loaded, ObstacleSpec, PlatformSpec, RobotSpec,
+    SourceFile, SpecError, load_platform_spec,
 };
-use crate::platform::{Geometry, MotionLimits, Obstacle, Platform};
+use crate::platform::{AgentLimits, Geometry, MotionLimits, Obstacle, Platform};
 use crate::robot::Iso;
 
 /// Default joint acceleration limit when a platform gives none, rad/s².
@@ -160,6 +160,7 @@ pub fn compile_platform(
             "a fraction in (0, 1]",
         );
     }
+    let agent = agent_limits(&mut check, &format!("{pointer}/agent"), &spec.agent);
     (
         Platform {
             name: spec.name.clone(),
@@ -171,9 +172,69 @@ pub fn compile_platform(
                 acceleration_rad_s2,
                 scaling,
             },
+            agent,
         },
         robot,
     )
+}
+
+/// Compiles the `agent` section: each bound given must be positive (the skew may be zero).
+fn agent_limits(check: &mut Checker<'_>, pointer: &str, spec: &AgentLimitsSpec) -> AgentLimits {
+    let defaults = AgentLimits::default();
+    let mut seconds = |name: &str, given: Option<f64>, default: f64, zero_ok: bool| {
+        let Some(value) = given else { return default };
+        let at = format!("{pointer}/{name}");
+        let fine = if zero_ok {
+            check.non_negative(&at, value, name)
+        } else {
+            check.positive(&at, value, name)
+        };
+        if fine { value } else { default }
+    };
+    let max_plan_age_s = seconds(
+        "max_plan_age_s",
+        spec.max_plan_age_s,
+        defaults.max_plan_age_s,
+        false,
+    );
+    let max_clock_skew_s = seconds(
+        "max_clock_skew_s",
+        spec.max_clock_skew_s,
+        defaults.max_clock_skew_s,
+        true,
+    );
+    let max_plan_duration_s = seconds(
+        "max_plan_duration_s",
+        spec.max_plan_duration_s,
+        defaults.max_plan_duration_s,
+        false,
+    );
+    let mut count = |name: &str, given: Option<usize>, default: usize| match given {
+        Some(0) => {
+            check.error(
+                ErrorKind::OutOfRange,
+                &format!("{pointer}/{name}"),
+                format!("{name} 0 refuses every plan"),
+                "a count of at least 1",
+            );
+            default
+        }
+        Some(value) => value,
+        None => default,
+    };
+    let max_waypoints = count("max_waypoints", spec.max_waypoints, defaults.max_waypoints);
+    let max_payload_bytes = count(
+        "max_payload_bytes",
+        spec.max_payload_bytes,
+        defaults.max_payload_bytes,
+    );
+    AgentLimits {
+        max_plan_age_s,
+        max_clock_skew_s,
+        max_plan_duration_s,
+        max_waypoints,
+        max_payload_bytes,
+    }
 }
 
 /// Compiles scene obstacles given in the world frame into the base frame; names must be unique

@@ -17,6 +17,8 @@ pub struct Platform {
     pub scene: Vec<Obstacle>,
     /// Effective joint limits for timing and checking plans.
     pub limits: MotionLimits,
+    /// What the platform's agent accepts (the platform file's `agent` section).
+    pub agent: AgentLimits,
 }
 
 /// Per-joint velocity and acceleration limits of the platform. Agents refuse plans beyond them;
@@ -29,4 +31,34 @@ pub struct MotionLimits {
     pub acceleration_rad_s2: Vec<f64>,
     /// Fraction of the limits planned trajectories use, in (0, 1].
     pub scaling: f64,
+}
+
+/// The bounds a platform's agent puts on every plan and request (the platform file's `agent`
+/// section; `cylrun agent` flags override them).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentLimits {
+    /// Plans older than this are refused, s.
+    pub max_plan_age_s: f64,
+    /// Plans created further in the future than this (by the agent's clock) are refused, s.
+    pub max_clock_skew_s: f64,
+    /// Plans that last longer than this are refused, s.
+    pub max_plan_duration_s: f64,
+    /// Plans with more waypoints than this are refused.
+    pub max_waypoints: usize,
+    /// Requests larger than this are refused before they are parsed, bytes.
+    pub max_payload_bytes: usize,
+}
+
+impl Default for AgentLimits {
+    /// 30 s age, 2 s skew, 5 min duration, 100 000 waypoints (a 5-minute plan sampled at
+    /// 200 Hz has 60 000), 16 MiB.
+    fn default() -> Self {
+        Self {
+            max_plan_age_s: 30.0,
+            max_clock_skew_s: 2.0,
+            max_plan_duration_s: 300.0,
+            max_waypoints: 100_000,
+            max_payload_bytes: 16 << 20,
+        }
+    }
 }

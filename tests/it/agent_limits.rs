@@ -5,15 +5,18 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use cylrun::dispatch::{
-    AgentCore, AgentServer, Driver, Endpoints, ExecutionResult, ExecutionStatus, Executor,
-    JointState, Plan, PlanState, PlatformInfo, free_loopback_port, now_unix_s, open,
+    AgentCore, AgentServer, ClientSettings, Driver, Endpoints, ExecutionResult, ExecutionStatus,
+    Executor, JointState, Keys, Plan, PlanState, PlatformInfo, ZenohExecutor, free_loopback_port,
+    now_unix_s, open,
 };
-use cylrun::mission::Mission;
+use cylrun::mission::{Mission, load_platform};
 use cylrun::pipeline::platform_info;
 use cylrun::plan::TimedWaypoint;
 use cylrun::settings::ExecutionSettings;
 use cylrun::sim::SimulatedArm;
 
+use super::agents::{run_bounded, spawn_agent_at};
+use super::common::{assert_exit, at, stderr};
 use super::dispatch::{mission, near, plan, runner_for};
 
 fn agent(m: &Mission, realtime: f64) -> AgentCore {
@@ -236,4 +239,76 @@ fn the_status_of_a_plan_says_whether_it_is_executing_finished_or_unknown() {
         ExecutionStatus::Refused
     );
     assert_eq!(core.status("stale").state, PlanState::Unknown);
+}
+
+#[test]
+fn the_platform_file_sets_the_agent_s_limits_and_the_command_line_overrides_them() {
+    let strict = "tests/fixtures/platforms/strict.yaml";
+    let (platform, robot) = load_platform(&at(strict)).expect("platform");
+    let info = PlatformInfo::of(&platform, &robot.model.chain);
+    assert_eq!((info.max_waypoints, info.max_plan_duration_s), (5, 1.0));
+    let m = mission("specs/minimal.yaml");
+    let for_strict = |id: &str, seconds: f64| Plan {
+        platform: "strict".to_owned(),
+        ..plan(&m, id, &m.start, &near(&m), seconds)
+    };
+    let answer = |extra: &[&str], p: &Plan| {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
+        let agent = spawn_agent_at(strict, &endpoint, &[&["--realtime", "0"], extra].concat());
+        let session = open(&Endpoints {
+            connect: vec![agent.endpoint.clone()],
+            ..Endpoints::default()
+        })
+        .expect("session");
+        let settings = ClientSettings {
+            connect_timeout: Duration::from_secs(5),
+            query_timeout: Duration::from_secs(5),
+            retries: 0,
+        };
+        let keys = Keys::new("cylrun", "strict");
+        ZenohExecutor::connect(session, keys, settings, &[endpoint])
+            .expect("agent seen")
+            .execute(p)
+            .expect("an answer")
+    };
+    // 21 waypoints against the file's 5.
+    let r = answer(&[], &for_strict("many", 0.5));
+    assert_eq!(r.status, ExecutionStatus::Refused, "{r:?}");
+    assert!(message(&r).contains("the limit is 5"), "{r:?}");
+    // The command line raises the waypoint bound; the file's duration bound still holds.
+    let r = answer(&["--max-waypoints", "50"], &for_strict("raised", 0.5));
+    assert_eq!(r.status, ExecutionStatus::Succeeded, "{r:?}");
+    let r = answer(&["--max-waypoints", "50"], &for_strict("long", 2.0));
+    assert_eq!(r.status, ExecutionStatus::Refused, "{r:?}");
+    assert!(message(&r).contains("the limit is 1.0 s"), "{r:?}");
+}
+
+#[test]
+fn an_agent_bound_no_plan_could_meet_is_an_error_at_start() {
+    for (flag, value, says) in [
+        (
+            "--max-plan-age",
+            "0",
+            "--max-plan-age 0: a finite number of seconds",
+        ),
+        ("--max-plan-duration", "NaN", "--max-plan-duration NaN"),
+        (
+            "--max-waypoints",
+            "0",
+            "--max-waypoints 0 refuses every plan",
+        ),
+    ] {
+        let out = run_bounded(
+            &[
+                "agent",
+                "--platform",
+                "robots/platforms/tabletop.yaml",
+                flag,
+                value,
+            ],
+            Duration::from_secs(30),
+        );
+        assert_exit(&out, 2);
+        assert!(stderr(&out).contains(says), "{}", stderr(&out));
+    }
 }

@@ -1,11 +1,8 @@
 //! Dispatch over real Zenoh sessions on loopback (scouting off), with the faults a deployment
 //! meets. Every wait is bounded.
 
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
-use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use cylrun::dispatch::{
@@ -15,81 +12,12 @@ use cylrun::dispatch::{
 use cylrun::mission::{Mission, load_mission};
 use cylrun::pipeline::platform_info;
 use cylrun::plan::TimedWaypoint;
-use cylrun::report::{Outcome, Report, StartSource};
+use cylrun::report::{Outcome, StartSource};
 use cylrun::settings::ExecutionSettings;
 use cylrun::sim::SimulatedArm;
 
-use super::common::{assert_exit, at, root, scratch, stderr, stdout};
-
-/// A `cylrun agent` child process, killed on drop.
-struct AgentProcess {
-    child: Child,
-    endpoint: String,
-}
-
-impl Drop for AgentProcess {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// Starts `cylrun agent` on a free port and waits (at most 10 s) for its ready line.
-fn spawn_agent(extra: &[&str]) -> AgentProcess {
-    let port = free_loopback_port().expect("port");
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cylrun"))
-        .args([
-            "agent",
-            "--platform",
-            "robots/platforms/tabletop.yaml",
-            "--listen",
-            &endpoint,
-        ])
-        .args(extra)
-        .current_dir(root())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("agent starts");
-    let stdout = child.stdout.take().expect("stdout");
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            let _ = tx.send(line);
-        }
-    });
-    let line = rx
-        .recv_timeout(Duration::from_secs(10))
-        .expect("agent ready within 10 s");
-    assert!(line.starts_with("agent ready"), "{line}");
-    AgentProcess { child, endpoint }
-}
-
-/// Runs the binary, killing it if it takes longer than `limit`.
-fn run_bounded(args: &[&str], limit: Duration) -> std::process::Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cylrun"))
-        .args(args)
-        .current_dir(root())
-        .env("NO_COLOR", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("cylrun runs");
-    let deadline = Instant::now() + limit;
-    while child.try_wait().ok().flatten().is_none() {
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("cylrun {args:?} took longer than {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().expect("output")
-}
-
-fn read_report(dir: &Path) -> Option<Report> {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).ok()?).ok()
-}
+use super::agents::{read_report, run_bounded, spawn_agent};
+use super::common::{assert_exit, at, scratch, stderr, stdout};
 
 pub(super) fn mission(spec: &str) -> Mission {
     load_mission(&at(spec)).unwrap_or_else(|e| panic!("{spec}: {e:?}"))

@@ -1,6 +1,7 @@
 //! Integration tests: one binary (every test binary that links Zenoh is large and slow to link).
 
 mod agent_limits;
+mod agents;
 mod architecture;
 mod bench;
 mod common;
@@ -12,3 +13,4 @@ mod perception;
 mod replies;
 mod solver;
 mod specs;
+mod tls;
