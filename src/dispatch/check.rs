@@ -48,6 +48,16 @@ impl PlatformInfo {
     }
 }
 
+/// Seconds for a refusal: one decimal, in scientific notation when a hostile plan makes them
+/// absurd (1e300 s would otherwise print 300 digits).
+fn seconds(s: f64) -> String {
+    if s.abs() < 1e7 {
+        format!("{s:.1}")
+    } else {
+        format!("{s:.3e}")
+    }
+}
+
 /// Tolerance on limits (numerical noise of time parameterization).
 const TOLERANCE: f64 = 1e-6;
 
@@ -216,14 +226,14 @@ pub fn check_plan(
     let age = now_unix_s - plan.created_unix_s;
     if age.is_finite() && -age > info.max_clock_skew_s {
         return Err(Refusal::Future {
-            ahead: format!("{:.1}", -age),
-            limit: format!("{:.1}", info.max_clock_skew_s),
+            ahead: seconds(-age),
+            limit: seconds(info.max_clock_skew_s),
         });
     }
     if !age.is_finite() || age > info.max_plan_age_s {
         return Err(Refusal::Stale {
-            age: format!("{age:.1}"),
-            limit: format!("{:.1}", info.max_plan_age_s),
+            age: seconds(age),
+            limit: seconds(info.max_plan_age_s),
         });
     }
     for (index, w) in plan.waypoints.iter().enumerate() {
@@ -255,8 +265,8 @@ pub fn check_plan(
     let duration = plan.waypoints[plan.waypoints.len() - 1].t_s;
     if duration > info.max_plan_duration_s {
         return Err(Refusal::TooLong {
-            duration: format!("{duration:.1}"),
-            limit: format!("{:.1}", info.max_plan_duration_s),
+            duration: seconds(duration),
+            limit: seconds(info.max_plan_duration_s),
         });
     }
     for (index, pair) in plan.waypoints.windows(2).enumerate() {

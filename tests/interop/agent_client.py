@@ -5,7 +5,9 @@ Usage: python agent_client.py ENDPOINT [PLATFORM]
 Checks the protocol with a client cylrun did not write: the agent's liveliness token is
 visible; a valid plan is executed; a plan with a joint beyond its limit and a malformed
 payload are refused with a reason; a retry of an executed plan id is answered from the store.
-Exits non-zero on the first failed check.
+As a hostile client: a plan of 1e300 s, one from the future, one with more waypoints than the
+limit are refused with the limit and leave the agent free; other content under a known plan id
+is a conflict. The `state` and `status` queries answer. Exits non-zero on the first failed check.
 """
 
 import json
@@ -53,6 +55,46 @@ def execute(session, payload):
     return json.loads(reply.ok.payload.to_bytes())
 
 
+def query(session, leaf, payload):
+    replies = list(session.get(f"{PREFIX}/{leaf}", payload=payload, timeout=10.0))
+    check(len(replies) == 1 and replies[0].ok is not None, f"one answer to a {leaf} query")
+    return json.loads(replies[0].ok.payload.to_bytes())
+
+
+def hostile(session, at):
+    """Plans a hostile client sends; `at` is where the arm is."""
+    forever = plan("py-forever", at)
+    forever["waypoints"] = [{"t_s": 0.0, "joints_rad": at}, {"t_s": 1e300, "joints_rad": at}]
+    result = execute(session, json.dumps(forever).encode())
+    check(result["status"] == "refused" and "1.000e300 s, the limit is 300.0 s" in result["message"],
+          f"a plan of 1e300 s is refused with the limit: {result.get('message')}")
+
+    future = plan("py-future", at)
+    future["waypoints"][0]["joints_rad"] = at
+    future["created_unix_s"] = time.time() + 1e6
+    result = execute(session, json.dumps(future).encode())
+    check(result["status"] == "refused" and "future" in result["message"],
+          f"a plan from the future is refused: {result.get('message')}")
+
+    many = plan("py-many", at)
+    short = [round(q, 3) for q in at]  # fewer digits: under the payload limit, over the count
+    many["waypoints"] = [{"t_s": k * 1e-4, "joints_rad": short} for k in range(100_001)]
+    result = execute(session, json.dumps(many).encode())
+    check(result["status"] == "refused" and "the limit is 100000" in result["message"],
+          f"too many waypoints are refused with the limit: {result.get('message')}")
+
+    other = plan("py-valid", at)  # an executed id, other content
+    other["waypoints"][0]["joints_rad"] = at
+    result = execute(session, json.dumps(other).encode())
+    check(result["status"] == "conflict" and "py-valid" in result["message"],
+          f"other content under a known plan id is a conflict: {result.get('message')}")
+
+    free = plan("py-after", at)
+    free["waypoints"][0]["joints_rad"] = at
+    result = execute(session, json.dumps(free).encode())
+    check(result["status"] == "succeeded", f"after all that the agent is free ({result['status']})")
+
+
 def main():
     config = zenoh.Config()
     config.insert_json5("mode", '"peer"')
@@ -87,6 +129,18 @@ def main():
         result = execute(session, b"this is not a plan")
         check(result["status"] == "refused", "a malformed payload is refused")
         check("malformed" in (result.get("message") or ""), f"the refusal says why: {result.get('message')}")
+
+        state = query(session, "state", b"{}")
+        check(state["names"] == JOINTS and len(state["position_rad"]) == 6, "the state names six joints")
+        check(max(abs(a - b) for a, b in zip(state["position_rad"], goal)) < 0.01,
+              "the state is where the valid plan left the arm")
+        hostile(session, state["position_rad"])
+
+        status = query(session, "status", json.dumps({"protocol": 1, "plan_id": "py-valid"}).encode())
+        check(status["state"] == "finished" and status["result"]["plan_id"] == "py-valid",
+              f"the status of an executed plan is its stored result ({status['state']})")
+        status = query(session, "status", json.dumps({"protocol": 1, "plan_id": "py-beyond"}).encode())
+        check(status["state"] == "unknown", "a refused plan left no record: nothing moved")
 
 
 if __name__ == "__main__":

@@ -39,10 +39,21 @@ fn message(r: &ExecutionResult) -> &str {
 fn a_plan_of_1e300_seconds_is_refused_and_the_agent_stays_free() {
     let m = mission("specs/minimal.yaml");
     let core = agent(&m, 1.0);
-    for (id, seconds) in [("forever", 1e300), ("a-billion", 1e9)] {
+    for (id, seconds, says) in [
+        (
+            "forever",
+            1e300,
+            "plan lasts 1.000e300 s, the limit is 300.0 s",
+        ),
+        (
+            "a-billion",
+            1e9,
+            "plan lasts 1.000e9 s, the limit is 300.0 s",
+        ),
+    ] {
         let r = core.handle(&plan(&m, id, &m.start, &near(&m), seconds), &mut |_| {});
         assert_eq!(r.status, ExecutionStatus::Refused, "{r:?}");
-        assert!(message(&r).contains("the limit is 300.0 s"), "{r:?}");
+        assert_eq!(message(&r), says);
     }
     let fine = agent(&m, 0.0).handle(&plan(&m, "fine", &m.start, &near(&m), 1.0), &mut |_| {});
     assert_eq!(fine.status, ExecutionStatus::Succeeded);
