@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use super::MessageFormat;
-use super::{agent, perceive};
+use super::{agent, agents, perceive};
 
 /// cylrun: inspect the bottom of cylindrical cavities with an eye-in-hand camera.
 ///
@@ -119,6 +119,8 @@ pub enum Command {
     Perceive(perceive::PerceiveArgs),
     /// Serve one platform over Zenoh: check and execute plans on the simulated arm.
     Agent(agent::AgentArgs),
+    /// List the platforms whose agents are alive: driver, protocol, busy or idle.
+    Agents(agents::AgentsArgs),
     /// Derive a robot's self-collision matrix by sampling (like MoveIt's setup assistant).
     SelfCollision {
         /// The URDF.

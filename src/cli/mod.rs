@@ -2,6 +2,7 @@
 //! [`main`]; every command returns an [`Exit`] code.
 
 mod agent;
+mod agents;
 mod args;
 mod bench;
 mod bench_perception;

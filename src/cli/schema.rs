@@ -4,7 +4,8 @@ use std::path::Path;
 
 use super::{Exit, Failure};
 use crate::dispatch::{
-    CaptureRequest, CaptureResult, ExecutionResult, JointState, Plan, PlanStatus, StatusRequest,
+    AgentInfo, CaptureRequest, CaptureResult, ExecutionResult, JointState, Plan, PlanStatus,
+    StatusRequest,
 };
 use crate::dsl::{MissionSpec, PlatformSpec, schema_of};
 use crate::report::Report;
@@ -25,6 +26,7 @@ pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {
         ("capture_result.schema.json", schema_of::<CaptureResult>()),
         ("status_request.schema.json", schema_of::<StatusRequest>()),
         ("plan_status.schema.json", schema_of::<PlanStatus>()),
+        ("agent_info.schema.json", schema_of::<AgentInfo>()),
     ]
 }
 

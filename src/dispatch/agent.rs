@@ -11,14 +11,15 @@ use sha2::Digest;
 use super::check::{PlatformInfo, check_plan};
 use super::driver::Driver;
 use super::messages::{
-    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlanState, PlanStatus,
-    now_unix_s,
+    AgentInfo, ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlanState,
+    PlanStatus, now_unix_s,
 };
 
 /// One platform's agent logic.
 pub struct AgentCore {
     driver: Mutex<Box<dyn Driver>>,
     info: PlatformInfo,
+    kind: String,
     busy: AtomicBool,
     /// The plan id executing now.
     executing: Mutex<Option<String>>,
@@ -60,9 +61,11 @@ impl AgentCore {
     /// An agent around a driver.
     pub fn new(driver: Box<dyn Driver>) -> Self {
         let info = driver.info().clone();
+        let kind = driver.kind().to_owned();
         Self {
             driver: Mutex::new(driver),
             info,
+            kind,
             busy: AtomicBool::new(false),
             executing: Mutex::new(None),
             cancel: Arc::new(AtomicBool::new(false)),
@@ -106,6 +109,19 @@ impl AgentCore {
             .try_lock()
             .map(|d| d.state())
             .unwrap_or_default()
+    }
+
+    /// What the agent says of itself: platform, driver, whether a plan executes.
+    pub fn describe(&self) -> AgentInfo {
+        AgentInfo {
+            protocol: PROTOCOL_VERSION,
+            platform: self.info.name.clone(),
+            description: self.info.description.clone(),
+            driver: self.kind.clone(),
+            joint_names: self.info.joint_names.clone(),
+            busy: self.busy.load(Ordering::SeqCst),
+            executing: self.executing.lock().ok().and_then(|e| e.clone()),
+        }
     }
 
     /// What became of `plan_id`: finished (with the stored result), executing, or unknown to

@@ -9,6 +9,8 @@ use super::messages::{PROTOCOL_VERSION, Plan};
 pub struct PlatformInfo {
     /// Platform name.
     pub name: String,
+    /// The platform file's description line.
+    pub description: Option<String>,
     /// Joint names in order.
     pub joint_names: Vec<String>,
     /// Lower joint limits, rad.
@@ -35,6 +37,7 @@ impl PlatformInfo {
         let bounds = &platform.agent;
         Self {
             name: platform.name.clone(),
+            description: platform.description.clone(),
             joint_names: chain.joint_names(),
             lower_rad: chain.joints.iter().map(|j| j.lower).collect(),
             upper_rad: chain.joints.iter().map(|j| j.upper).collect(),

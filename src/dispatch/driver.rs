@@ -47,6 +47,10 @@ pub trait Driver: Send {
     /// The platform served: name, joint names, limits.
     fn info(&self) -> &PlatformInfo;
 
+    /// What moves the arm, for people and `cylrun agents`: `simulated`, or the real driver's
+    /// name.
+    fn kind(&self) -> &str;
+
     /// The measured joint state now, in the order of `info().joint_names`.
     fn state(&self) -> Vec<f64>;
 

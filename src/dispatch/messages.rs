@@ -150,6 +150,28 @@ pub struct PlanStatus {
     pub measured_rad: Vec<f64>,
 }
 
+/// What an agent says of itself (`<prefix>/<platform>/info`), for `cylrun agents`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AgentInfo {
+    /// Protocol version the agent speaks (1).
+    pub protocol: u32,
+    /// The platform served.
+    pub platform: String,
+    /// The platform file's description line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// What moves the arm: `simulated`, or a real driver's name.
+    pub driver: String,
+    /// Joint names, in the order of every joint vector.
+    pub joint_names: Vec<String>,
+    /// Whether a plan is executing now.
+    pub busy: bool,
+    /// The plan executing, when busy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub executing: Option<String>,
+}
+
 /// Seconds since the Unix epoch.
 pub fn now_unix_s() -> f64 {
     std::time::SystemTime::now()

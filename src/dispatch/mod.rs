@@ -8,6 +8,7 @@ mod check;
 mod client;
 mod connect;
 mod driver;
+mod fleet;
 mod messages;
 mod reply;
 mod runner;
@@ -22,9 +23,10 @@ pub use check::{PlatformInfo, Refusal, check_plan};
 pub use client::{ClientSettings, ZenohExecutor};
 pub use connect::{ConnectError, DispatchOverrides, Link, connect};
 pub use driver::{CaptureError, Driver};
+pub use fleet::{AgentListing, list_agents};
 pub use messages::{
-    ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlanState, PlanStatus,
-    StatusRequest, TrackingStats, now_unix_s,
+    AgentInfo, ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION, Plan, PlanState,
+    PlanStatus, StatusRequest, TrackingStats, now_unix_s,
 };
 pub use reply::{
     MEASURED_LIMIT_TOLERANCE_RAD, ReplyError, check_capture, check_execution, check_joint_state,

@@ -1,6 +1,6 @@
 //! The agent over Zenoh: declares the liveliness token, answers `execute` queries through the
 //! [`AgentCore`] (each query on its own thread, so a second concurrent plan is answered `busy`
-//! at once), answers `capture`, `state` and `status`, publishes joint states while moving,
+//! at once), answers `capture`, `state`, `status` and `info`, publishes joint states while moving,
 //! listens for `cancel`.
 
 use std::sync::Arc;
@@ -27,6 +27,7 @@ pub struct AgentServer {
     _capture: Queryable<()>,
     _state: Queryable<()>,
     _status: Queryable<()>,
+    _info: Queryable<()>,
     _cancel: Subscriber<()>,
     session: Session,
 }
@@ -124,6 +125,14 @@ impl AgentServer {
                 Err(_) => status_core.status(""),
             },
         )?;
+        let info_core = core.clone();
+        let info = serve_json(
+            &session,
+            keys.info(),
+            limit,
+            // The request carries nothing: any payload gets the answer.
+            move |_: Result<serde_json::Value, _>| info_core.describe(),
+        )?;
         let cancel_core = core.clone();
         let cancel = session
             .declare_subscriber(keys.cancel())
@@ -146,6 +155,7 @@ impl AgentServer {
             _capture: capture,
             _state: state,
             _status: status,
+            _info: info,
             _cancel: cancel,
             session,
         })

@@ -10,10 +10,14 @@
 //! | `<prefix>/<platform>/agent` | liveliness token | present while the agent serves |
 //! | `<prefix>/<platform>/capture` | queryable | request [`CaptureRequest`](super::CaptureRequest), reply [`CaptureResult`](super::CaptureResult) |
 //! | `<prefix>/<platform>/state` | queryable | any request, reply [`JointState`](super::JointState): the arm now |
+//! | `<prefix>/<platform>/info` | queryable | any request, reply [`AgentInfo`](super::AgentInfo): platform, driver, busy |
 //! | `<prefix>/<platform>/status` | queryable | request [`StatusRequest`](super::StatusRequest), reply [`PlanStatus`](super::PlanStatus) |
 //!
 //! Payloads are JSON (UTF-8). Without a Zenoh configuration file, sessions are peers with
-//! multicast and gossip scouting off, so they only talk to the endpoints they are given.
+//! multicast scouting off and gossip scouting on, as rmw_zenoh sets up ROS 2 nodes: a session
+//! only finds what it is connected to, directly (an agent) or through a router, and it learns
+//! the routes the router knows by gossip (without gossip, a peer behind a router never sees the
+//! agents connected to it).
 
 use zenoh::{Config, Session, Wait};
 
@@ -65,6 +69,11 @@ impl Keys {
     /// Query: the arm's measured joint state now (a [`super::JointState`]).
     pub fn state(&self) -> String {
         self.key("state")
+    }
+
+    /// Query: what the agent says of itself (a [`super::AgentInfo`]).
+    pub fn info(&self) -> String {
+        self.key("info")
     }
 
     /// Query: what became of a plan (a [`super::PlanStatus`]).
@@ -154,7 +163,7 @@ pub fn session_config(endpoints: &Endpoints) -> Result<Config, TransportError> {
             for (key, value) in [
                 ("mode", "\"peer\""),
                 ("scouting/multicast/enabled", "false"),
-                ("scouting/gossip/enabled", "false"),
+                ("scouting/gossip/enabled", "true"),
             ] {
                 c.insert_json5(key, value)
                     .map_err(value_error(format!("Zenoh configuration {key}")))?;

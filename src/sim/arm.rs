@@ -115,6 +115,10 @@ impl Driver for SimulatedArm {
         &self.info
     }
 
+    fn kind(&self) -> &str {
+        "simulated"
+    }
+
     fn state(&self) -> Vec<f64> {
         self.state.clone()
     }

@@ -16,18 +16,13 @@ import time
 
 import zenoh
 
+from checks import check
+
 ENDPOINT = sys.argv[1]
 PLATFORM = sys.argv[2] if len(sys.argv) > 2 else "tabletop"
 PREFIX = f"cylrun/{PLATFORM}"
 JOINTS = [f"joint{i}" for i in range(1, 7)]
 START = [0.0] * 6  # the tabletop platform's start posture (stowed)
-
-
-def check(condition, message):
-    if not condition:
-        print(f"FAIL: {message}", file=sys.stderr)
-        sys.exit(1)
-    print(f"ok: {message}")
 
 
 def plan(plan_id, goal):

@@ -12,29 +12,17 @@ the report. Exits non-zero on the first failed check.
 
 import json
 import pathlib
-import socket
 import subprocess
 import sys
 import time
 
 import zenoh
 
+from checks import check, free_port
+
 CYLRUN, SCRATCH = sys.argv[1], pathlib.Path(sys.argv[2])
 PREFIX = "cylrun/tabletop"
 JOINTS = [f"joint{i}" for i in range(1, 7)]
-
-
-def check(condition, message):
-    if not condition:
-        print(f"FAIL: {message}", file=sys.stderr)
-        sys.exit(1)
-    print(f"ok: {message}")
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def corrupt(plan, how):

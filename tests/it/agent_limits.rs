@@ -72,6 +72,10 @@ impl Driver for Panicking {
     fn info(&self) -> &PlatformInfo {
         &self.0
     }
+
+    fn kind(&self) -> &str {
+        "panicking"
+    }
     fn state(&self) -> Vec<f64> {
         self.1.clone()
     }

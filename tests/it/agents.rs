@@ -37,10 +37,17 @@ pub(super) fn spawn_agent(extra: &[&str]) -> AgentProcess {
 /// Starts `cylrun agent --platform <platform> --listen <endpoint>` and waits (at most 10 s)
 /// for its ready line.
 pub(super) fn spawn_agent_at(platform: &str, endpoint: &str, extra: &[&str]) -> AgentProcess {
+    let args = [&["--platform", platform, "--listen", endpoint], extra].concat();
+    spawn_agent_with(&args, endpoint)
+}
+
+/// Starts `cylrun agent <args>`, reached at `endpoint` (its own or a router's), and waits (at
+/// most 10 s) for its ready line.
+pub(super) fn spawn_agent_with(args: &[&str], endpoint: &str) -> AgentProcess {
     let endpoint = endpoint.to_owned();
     let mut child = Command::new(env!("CARGO_BIN_EXE_cylrun"))
-        .args(["agent", "--platform", platform, "--listen", &endpoint])
-        .args(extra)
+        .arg("agent")
+        .args(args)
         .current_dir(root())
         .stdout(Stdio::piped())
         .stderr(Stdio::null())

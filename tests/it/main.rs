@@ -11,6 +11,7 @@ mod fk;
 mod mission;
 mod perception;
 mod replies;
+mod router;
 mod solver;
 mod specs;
 mod tls;

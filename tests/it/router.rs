@@ -1,0 +1,94 @@
+//! The router deployment of the README, as written: a Zenoh router (Zenoh's own, opened in
+//! `router` mode), the tabletop and A2 agents and two runners all `--connect` to it with the
+//! default session settings, both missions at once.
+
+use std::time::Duration;
+
+use cylrun::dispatch::free_loopback_port;
+use zenoh::Wait;
+
+use super::agents::{read_report, run_bounded, spawn_agent_with};
+use super::common::{assert_exit, scratch};
+
+/// A Zenoh router on a free loopback port, and its endpoint.
+fn router() -> (zenoh::Session, String) {
+    let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
+    let mut config = zenoh::Config::default();
+    for (key, value) in [
+        ("mode", "\"router\"".to_owned()),
+        ("scouting/multicast/enabled", "false".to_owned()),
+        ("listen/endpoints", format!("[\"{endpoint}\"]")),
+    ] {
+        config.insert_json5(key, &value).expect("config");
+    }
+    (zenoh::open(config).wait().expect("router"), endpoint)
+}
+
+#[test]
+fn two_platforms_run_their_missions_at_once_through_one_router_by_default() {
+    let (_router, endpoint) = router();
+    let agent = |platform: &str, scene: &str| {
+        spawn_agent_with(
+            &[
+                "--platform",
+                &format!("robots/platforms/{platform}.yaml"),
+                "--connect",
+                &endpoint,
+                "--camera-scene",
+                scene,
+                "--realtime",
+                "0",
+            ],
+            &endpoint,
+        )
+    };
+    let _tabletop = agent("tabletop", "specs/astm_bottom.yaml");
+    let _a2 = agent("a2", "specs/astm_bottom_a2.yaml");
+    // The fleet, as `cylrun agents` sees it through the router.
+    let listed = run_bounded(
+        &["agents", "--connect", &endpoint, "--json"],
+        Duration::from_secs(30),
+    );
+    assert_exit(&listed, 0);
+    let fleet: serde_json::Value = serde_json::from_slice(&listed.stdout).expect("json");
+    let platforms: Vec<(&str, &str, bool)> = fleet
+        .as_array()
+        .expect("a list")
+        .iter()
+        .map(|a| {
+            (
+                a["platform"].as_str().expect("platform"),
+                a["info"]["driver"].as_str().expect("driver"),
+                a["info"]["busy"].as_bool().expect("busy"),
+            )
+        })
+        .collect();
+    assert_eq!(
+        platforms,
+        [("a2", "simulated", false), ("tabletop", "simulated", false)]
+    );
+    let table = run_bounded(&["agents", "--connect", &endpoint], Duration::from_secs(30));
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        text.contains("tabletop       simulated  1        idle"),
+        "{text}"
+    );
+    let runs: Vec<_> = ["specs/astm_bottom.yaml", "specs/astm_bottom_a2.yaml"]
+        .into_iter()
+        .enumerate()
+        .map(|(i, spec)| {
+            let (endpoint, out) = (endpoint.clone(), scratch(&format!("router-{i}")));
+            std::thread::spawn(move || {
+                let dir = out.display().to_string();
+                let args = [spec, "--connect", &endpoint, "--out", &dir];
+                (run_bounded(&args, Duration::from_secs(300)), out)
+            })
+        })
+        .collect();
+    for run in runs {
+        let (output, out) = run.join().expect("runner");
+        assert_exit(&output, 0);
+        let report = read_report(&out).expect("report");
+        assert_eq!(report.summary.succeeded, 5, "{}", report.mission);
+    }
+}
