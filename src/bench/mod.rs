@@ -9,6 +9,7 @@
 
 mod aggregate;
 mod error;
+pub mod fleet;
 mod generate;
 pub mod output;
 pub mod perception;

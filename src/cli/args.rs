@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use super::MessageFormat;
-use super::{agent, agents, perceive};
+use super::{agent, agents, bench_fleet, perceive};
 
 /// cylrun: inspect the bottom of cylindrical cavities with an eye-in-hand camera.
 ///
@@ -101,6 +101,8 @@ pub enum Command {
         #[arg(long)]
         settings: Option<PathBuf>,
     },
+    /// Measure dispatch through one router: N simulated agents, M runners, plans per second.
+    BenchFleet(bench_fleet::BenchFleetArgs),
     /// Render the simulated camera's view of a target at a posture (image, masks, truth).
     Render {
         /// The mission.

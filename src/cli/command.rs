@@ -5,8 +5,8 @@ use clap::Parser;
 use super::args::{Cli, Command};
 use super::{Exit, Failure};
 use super::{
-    agent, agents, bench, bench_perception, perceive, render, run, schema, self_collision, solve,
-    validate,
+    agent, agents, bench, bench_fleet, bench_perception, perceive, render, run, schema,
+    self_collision, solve, validate,
 };
 
 /// Parses the command line and runs the command.
@@ -55,6 +55,7 @@ fn command(cli: Cli) -> Result<Exit, Failure> {
         ),
         (Some(Command::Agent(args)), _) => agent::run(&args),
         (Some(Command::Agents(args)), _) => agents::run(&args),
+        (Some(Command::BenchFleet(args)), _) => bench_fleet::run(&args),
         (Some(Command::Perceive(args)), _) => perceive::run(&args),
         (
             Some(Command::BenchPerception {

@@ -5,6 +5,7 @@ mod agent;
 mod agents;
 mod args;
 mod bench;
+mod bench_fleet;
 mod bench_perception;
 mod command;
 mod exit;

@@ -91,6 +91,22 @@ impl ZenohExecutor {
         })
     }
 
+    /// Waits up to `timeout` for the agent's liveliness token (an agent that went away and came
+    /// back is usable again: its new token is seen).
+    ///
+    /// # Errors
+    /// A [`DispatchFailure`] naming the token when it is not back in time.
+    pub fn wait_alive(&self, timeout: Duration) -> Result<(), DispatchFailure> {
+        let deadline = Instant::now() + timeout;
+        while !self.alive.load(Ordering::SeqCst) {
+            if Instant::now() >= deadline {
+                return Err(self.lost());
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        Ok(())
+    }
+
     /// Asks the agent to stop the running plan (within one control period of its driver).
     ///
     /// # Errors

@@ -33,4 +33,6 @@ pub use reply::{
 };
 pub use runner::{DispatchFailure, Executor};
 pub use serve::AgentServer;
-pub use transport::{Endpoints, Keys, TransportError, free_loopback_port, open, session_config};
+pub use transport::{
+    Endpoints, Keys, TransportError, free_loopback_port, open, open_router, session_config,
+};

@@ -197,6 +197,29 @@ pub fn open(endpoints: &Endpoints) -> Result<Session, TransportError> {
         })
 }
 
+/// Opens a Zenoh router (Zenoh's own routing, in this process) listening on `endpoint`, with
+/// multicast scouting off: the rendezvous of `cylrun bench-fleet` and of tests.
+///
+/// # Errors
+/// [`TransportError`] when the endpoint cannot be bound.
+pub fn open_router(endpoint: &str) -> Result<Session, TransportError> {
+    let mut config = Config::default();
+    for (key, value) in [
+        ("mode", "\"router\"".to_owned()),
+        ("scouting/multicast/enabled", "false".to_owned()),
+        ("listen/endpoints", json_list(&[endpoint.to_owned()])),
+    ] {
+        config
+            .insert_json5(key, &value)
+            .map_err(value_error(format!("router configuration {key}")))?;
+    }
+    zenoh::open(config)
+        .wait()
+        .map_err(|e| TransportError::Open {
+            reason: e.to_string(),
+        })
+}
+
 /// A free TCP port on loopback (bound and released; for the embedded agent).
 ///
 /// # Errors

@@ -4,8 +4,7 @@
 
 use std::time::Duration;
 
-use cylrun::dispatch::free_loopback_port;
-use zenoh::Wait;
+use cylrun::dispatch::{free_loopback_port, open_router};
 
 use super::agents::{read_report, run_bounded, spawn_agent_with};
 use super::common::{assert_exit, scratch};
@@ -13,15 +12,7 @@ use super::common::{assert_exit, scratch};
 /// A Zenoh router on a free loopback port, and its endpoint.
 fn router() -> (zenoh::Session, String) {
     let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
-    let mut config = zenoh::Config::default();
-    for (key, value) in [
-        ("mode", "\"router\"".to_owned()),
-        ("scouting/multicast/enabled", "false".to_owned()),
-        ("listen/endpoints", format!("[\"{endpoint}\"]")),
-    ] {
-        config.insert_json5(key, &value).expect("config");
-    }
-    (zenoh::open(config).wait().expect("router"), endpoint)
+    (open_router(&endpoint).expect("router"), endpoint)
 }
 
 #[test]
@@ -91,4 +82,45 @@ fn two_platforms_run_their_missions_at_once_through_one_router_by_default() {
         let report = read_report(&out).expect("report");
         assert_eq!(report.summary.succeeded, 5, "{}", report.mission);
     }
+}
+
+/// `cylrun bench-fleet … --json`: the summary.
+fn bench_fleet(args: &[&str]) -> serde_json::Value {
+    let out = run_bounded(
+        &[&["bench-fleet", "--json"], args].concat(),
+        Duration::from_secs(120),
+    );
+    assert_exit(&out, 0);
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
+#[test]
+fn the_fleet_bench_accounts_for_every_plan_and_a_restarted_agent_loses_at_most_one() {
+    let count = |r: &serde_json::Value, field: &str| r[field].as_u64().expect(field);
+    // Runners own their arms: every plan executes.
+    let owned = bench_fleet(&["--agents", "3", "--runners", "2", "--plans", "15"]);
+    assert_eq!(count(&owned, "sent"), 30);
+    assert_eq!(count(&owned, "succeeded"), 30, "{owned}");
+    // Agent 0 stops half-way and comes back: only a plan in flight at that moment fails.
+    let restarted = bench_fleet(&[
+        "--agents",
+        "2",
+        "--runners",
+        "2",
+        "--plans",
+        "20",
+        "--restart",
+    ]);
+    assert_eq!(count(&restarted, "restarts"), 1);
+    assert_eq!(count(&restarted, "sent"), 40);
+    assert!(count(&restarted, "failed") <= 1, "{restarted}");
+    assert_eq!(
+        count(&restarted, "succeeded") + count(&restarted, "failed"),
+        40
+    );
+    // More runners than arms: contention shows as busy or refused, nothing is lost.
+    let shared = bench_fleet(&["--agents", "1", "--runners", "3", "--plans", "10"]);
+    let answered = ["succeeded", "busy", "refused"].map(|f| count(&shared, f));
+    assert_eq!(answered.iter().sum::<u64>(), 30, "{shared}");
+    assert_eq!(count(&shared, "failed"), 0);
 }
