@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use clap::Args;
 
+use super::agents::SessionArgs;
 use super::{Exit, Failure};
 use crate::dispatch::{AgentCore, AgentServer, Endpoints, PlatformInfo, open};
 use crate::mission::load_platform;
@@ -20,15 +21,9 @@ pub struct AgentArgs {
     /// Endpoint to listen on (repeatable); default `tcp/127.0.0.1:7447` without `--connect`.
     #[arg(long)]
     pub listen: Vec<String>,
-    /// Endpoint to connect to, e.g. a `zenohd` router (repeatable).
-    #[arg(long)]
-    pub connect: Vec<String>,
-    /// Zenoh configuration file (JSON5): authentication, TLS, access control.
-    #[arg(long)]
-    pub zenoh_config: Option<PathBuf>,
-    /// Prefix of the key expressions.
-    #[arg(long, default_value = "cylrun")]
-    pub key_prefix: String,
+    /// Where the session connects, its configuration and key prefix.
+    #[command(flatten)]
+    pub session: SessionArgs,
     /// Playback speed of the simulated arm: 1 real time, 0 instant.
     #[arg(long, default_value_t = 1.0)]
     pub realtime: f64,
@@ -116,7 +111,9 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
         arm = arm.with_camera(crate::sim::SimCamera::for_mission(&m));
     }
     let core = Arc::new(AgentCore::new(Box::new(arm)));
-    let listen = if args.listen.is_empty() && args.connect.is_empty() && args.zenoh_config.is_none()
+    let listen = if args.listen.is_empty()
+        && args.session.connect.is_empty()
+        && args.session.zenoh_config.is_none()
     {
         vec!["tcp/127.0.0.1:7447".to_owned()]
     } else {
@@ -124,15 +121,16 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
     };
     let endpoints = Endpoints {
         listen: listen.clone(),
-        connect: args.connect.clone(),
-        config_file: args.zenoh_config.clone(),
+        connect: args.session.connect.clone(),
+        config_file: args.session.zenoh_config.clone(),
     };
-    let server = open(&endpoints).and_then(|s| AgentServer::start(s, core, &args.key_prefix))?;
+    let server =
+        open(&endpoints).and_then(|s| AgentServer::start(s, core, &args.session.key_prefix))?;
     println!(
-        "agent ready: platform `{}` · {} · keys {} (execute, joint_states, cancel, agent)",
+        "agent ready: platform `{}` · {} · keys {}/… (execute, capture, state, status, info, joint_states, cancel, agent)",
         platform.name,
         if listen.is_empty() {
-            format!("connecting to {}", args.connect.join(", "))
+            format!("connecting to {}", args.session.connect.join(", "))
         } else {
             format!("listening on {}", listen.join(", "))
         },

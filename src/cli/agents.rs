@@ -8,18 +8,26 @@ use clap::Args;
 use super::{Exit, Failure};
 use crate::dispatch::{AgentListing, Endpoints, list_agents, open};
 
-/// Arguments of `cylrun agents`.
+/// Where a session goes: the flags `cylrun agent` and `cylrun agents` share.
 #[derive(Debug, Args)]
-pub struct AgentsArgs {
-    /// Endpoint to connect to: a router or an agent (repeatable).
+pub struct SessionArgs {
+    /// Endpoint to connect to: a Zenoh router, or an agent (repeatable).
     #[arg(long)]
     pub connect: Vec<String>,
-    /// Zenoh configuration file (JSON5): authentication, TLS.
+    /// Zenoh configuration file (JSON5): authentication, TLS, access control.
     #[arg(long)]
     pub zenoh_config: Option<PathBuf>,
     /// Prefix of the key expressions.
     #[arg(long, default_value = "cylrun")]
     pub key_prefix: String,
+}
+
+/// Arguments of `cylrun agents`.
+#[derive(Debug, Args)]
+pub struct AgentsArgs {
+    /// Where to look.
+    #[command(flatten)]
+    pub session: SessionArgs,
     /// How long to wait for tokens and for each agent's answer, s.
     #[arg(long, default_value_t = 2.0)]
     pub timeout: f64,
@@ -34,19 +42,24 @@ pub fn run(args: &AgentsArgs) -> Result<Exit, Failure> {
         .ok()
         .filter(|t| !t.is_zero())
         .ok_or_else(|| Failure::Input(format!("--timeout {}: seconds above zero", args.timeout)))?;
-    if args.connect.is_empty() && args.zenoh_config.is_none() {
+    let SessionArgs {
+        connect,
+        zenoh_config,
+        key_prefix,
+    } = &args.session;
+    if connect.is_empty() && zenoh_config.is_none() {
         return Err(Failure::Input(
             "name where to look: --connect a router or an agent, or --zenoh-config".to_owned(),
         ));
     }
     let session = open(&Endpoints {
         listen: Vec::new(),
-        connect: args.connect.clone(),
-        config_file: args.zenoh_config.clone(),
+        connect: connect.clone(),
+        config_file: zenoh_config.clone(),
     })?;
     // Let the session learn the routes (gossip through a router) before asking.
     std::thread::sleep(Duration::from_millis(300));
-    let agents = list_agents(&session, &args.key_prefix, timeout)?;
+    let agents = list_agents(&session, key_prefix, timeout)?;
     if args.json {
         let json =
             serde_json::to_string_pretty(&agents).map_err(|e| Failure::Input(e.to_string()))?;
