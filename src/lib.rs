@@ -65,5 +65,7 @@ pub mod settings;
 pub mod sim;
 pub mod verify;
 
-pub use mission::{Mission, load_mission};
-pub use pipeline::{RunOptions, new_run_id, run_mission, solve_mission};
+pub use mission::{Mission, MissionSet, load_mission, load_missions};
+pub use pipeline::{
+    FleetRunOptions, RunOptions, new_run_id, run_mission, run_missions, solve_mission,
+};

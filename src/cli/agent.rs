@@ -50,7 +50,8 @@ pub struct AgentArgs {
     /// 16 MiB).
     #[arg(long)]
     pub max_payload_bytes: Option<usize>,
-    /// Simulate the eye-in-hand camera with this mission's true scene (answers `capture`).
+    /// Simulate the eye-in-hand camera with this mission's true scene (answers `capture`); of
+    /// a mission that spans platforms, the part on this agent's platform.
     #[arg(long)]
     pub camera_scene: Option<PathBuf>,
 }
@@ -107,8 +108,20 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
     };
     let mut arm = SimulatedArm::new(info, start, model);
     if let Some(spec) = &args.camera_scene {
-        let m = crate::mission::load_mission(spec).map_err(Failure::spec)?;
-        arm = arm.with_camera(crate::sim::SimCamera::for_mission(&m));
+        let set = crate::mission::load_missions(spec).map_err(Failure::spec)?;
+        // A mission that spans platforms: the part on this agent's platform.
+        let mine = set
+            .missions
+            .iter()
+            .find(|m| !set.spans_platforms || m.platform.name == platform.name);
+        let Some(m) = mine else {
+            return Err(Failure::Input(format!(
+                "--camera-scene {}: no part of the mission is on platform `{}`",
+                spec.display(),
+                platform.name
+            )));
+        };
+        arm = arm.with_camera(crate::sim::SimCamera::for_mission(m));
     }
     let core = Arc::new(AgentCore::new(Box::new(arm)));
     let listen = if args.listen.is_empty()

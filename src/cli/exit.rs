@@ -2,7 +2,7 @@
 
 use clap::ValueEnum;
 
-use crate::report::{Outcome, Report};
+use crate::report::Outcome;
 
 /// Documented exit codes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,8 +34,8 @@ pub enum MessageFormat {
 impl Exit {
     /// The exit code of a finished run: 0 when every target verified, 3 when a platform was
     /// lost, 1 otherwise (the report is complete either way).
-    pub fn of_report(report: &Report) -> Self {
-        let outcomes: Vec<Outcome> = report.targets.iter().map(|t| t.outcome).collect();
+    pub fn of_outcomes(outcomes: impl IntoIterator<Item = Outcome>) -> Self {
+        let outcomes: Vec<Outcome> = outcomes.into_iter().collect();
         if outcomes.contains(&Outcome::DispatchFailed) {
             Self::Dispatch
         } else if outcomes.iter().all(|o| *o == Outcome::Success) {

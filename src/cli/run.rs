@@ -3,10 +3,12 @@
 use std::path::{Path, PathBuf};
 
 use super::{Exit, Failure};
-use crate::dispatch::{DispatchOverrides, connect};
-use crate::mission::load_mission;
-use crate::pipeline::{Event, RunOptions, new_run_id, run_mission};
-use crate::report::summary_table;
+use crate::dispatch::{DispatchFailure, DispatchOverrides, connect};
+use crate::mission::{Mission, MissionSet, load_missions};
+use crate::pipeline::{
+    Connected, Event, FleetRunOptions, RunOptions, new_run_id, run_mission, run_missions,
+};
+use crate::report::{fleet_summary_table, summary_table};
 use crate::sim::SimulatedArm;
 
 /// A progress display: a bar on a terminal, plain lines otherwise.
@@ -32,7 +34,7 @@ fn progress(targets: usize) -> impl FnMut(Event) {
         (None, Event::Capture(p)) => eprintln!("capturing at `{p}`"),
         (None, Event::TargetStarted(i, n, id)) => eprintln!("[{}/{n}] {id}", i + 1),
         (None, Event::TargetDone(id, outcome)) => eprintln!("[done] {id}: {}", outcome.name()),
-        (None, Event::Stage(_)) => {}
+        (None, Event::Stage(_)) | (_, Event::Reported(_)) => {}
     }
 }
 
@@ -42,11 +44,13 @@ pub fn run(
     out: Option<&Path>,
     overrides: &DispatchOverrides,
 ) -> Result<Exit, Failure> {
-    let mission = load_mission(spec).map_err(Failure::spec)?;
-    let out_dir: PathBuf = out.map_or_else(
-        || Path::new("reports").join(&mission.name),
-        Path::to_path_buf,
-    );
+    let mut set = load_missions(spec).map_err(Failure::spec)?;
+    let out_dir: PathBuf =
+        out.map_or_else(|| Path::new("reports").join(&set.name), Path::to_path_buf);
+    if set.spans_platforms {
+        return run_fleet(&set, out_dir, overrides);
+    }
+    let mission = set.missions.remove(0);
     let embedded = || Box::new(SimulatedArm::for_mission(&mission)) as _;
     let platform = &mission.platform.name;
     let mut link = connect(&mission.dispatch, platform, overrides, embedded)?;
@@ -60,10 +64,64 @@ pub fn run(
     };
     let report = run_mission(&mission, options)?;
     print!("{}", summary_table(&report));
+    print_paths(&out_dir);
+    Ok(Exit::of_outcomes(report.targets.iter().map(|t| t.outcome)))
+}
+
+/// Runs a mission that spans platforms: every platform at once, one report.
+fn run_fleet(
+    set: &MissionSet,
+    out_dir: PathBuf,
+    overrides: &DispatchOverrides,
+) -> Result<Exit, Failure> {
+    let reach = |m: &Mission| -> Result<Connected, DispatchFailure> {
+        let embedded = || Box::new(SimulatedArm::for_mission(m)) as _;
+        let link = connect(&m.dispatch, &m.platform.name, overrides, embedded).map_err(|e| {
+            DispatchFailure {
+                message: e.to_string(),
+            }
+        })?;
+        eprintln!("{}: {}", m.platform.name, link.description);
+        Ok(Connected {
+            description: link.description.clone(),
+            executor: Box::new(link),
+        })
+    };
+    let targets = set.missions.iter().map(|m| m.targets.len()).sum();
+    let mut display = progress(targets);
+    let mut labelled = |platform: &str, event: Event| {
+        display(match event {
+            Event::TargetStarted(i, n, id) => {
+                Event::TargetStarted(i, n, format!("{platform}/{id}"))
+            }
+            Event::TargetDone(id, outcome) => {
+                Event::TargetDone(format!("{platform}/{id}"), outcome)
+            }
+            Event::Capture(posture) => Event::Capture(format!("{platform}/{posture}")),
+            other => other,
+        });
+    };
+    let options = FleetRunOptions {
+        out: Some(out_dir.clone()),
+        connect: &reach,
+        progress: &mut labelled,
+        run_id: new_run_id(),
+    };
+    let report = run_missions(set, options)?;
+    for section in &report.platforms {
+        if section.dispatch.starts_with("unreachable") {
+            eprintln!("{}: {}", section.platform, section.dispatch);
+        }
+    }
+    print!("{}", fleet_summary_table(&report));
+    print_paths(&out_dir);
+    Ok(Exit::of_outcomes(report.outcomes()))
+}
+
+fn print_paths(out_dir: &Path) {
     println!(
         "report: {} and {}",
         out_dir.join("report.json").display(),
         out_dir.join("report.html").display()
     );
-    Ok(Exit::of_report(&report))
 }

@@ -8,7 +8,7 @@ use crate::dispatch::{
     StatusRequest,
 };
 use crate::dsl::{MissionSpec, PlatformSpec, schema_of};
-use crate::report::Report;
+use crate::report::{FleetReport, Report};
 
 /// Every published schema: file name and document.
 pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {
@@ -16,6 +16,7 @@ pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {
         ("mission.schema.json", schema_of::<MissionSpec>()),
         ("platform.schema.json", schema_of::<PlatformSpec>()),
         ("report.schema.json", schema_of::<Report>()),
+        ("fleet_report.schema.json", schema_of::<FleetReport>()),
         ("plan.schema.json", schema_of::<Plan>()),
         (
             "execution_result.schema.json",

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::{Exit, Failure, MessageFormat};
 use crate::dsl::{SpecError, render_github, render_human, render_json};
-use crate::mission::{load_mission, load_platform};
+use crate::mission::{load_missions, load_platform};
 
 /// What a YAML file declares itself to be.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -55,14 +55,26 @@ pub fn run(files: &[PathBuf], format: MessageFormat) -> Result<Exit, Failure> {
     let mut all = Vec::new();
     for path in files {
         match kind_of(path) {
-            DocumentKind::Mission => match load_mission(path) {
-                Ok(m) => println!(
-                    "ok {}: mission `{}`, {} target(s) on platform `{}`",
-                    path.display(),
-                    m.name,
-                    m.targets.len(),
-                    m.platform.name
-                ),
+            DocumentKind::Mission => match load_missions(path) {
+                Ok(set) => {
+                    let on: Vec<String> = set
+                        .missions
+                        .iter()
+                        .map(|m| {
+                            format!(
+                                "{} target(s) on platform `{}`",
+                                m.targets.len(),
+                                m.platform.name
+                            )
+                        })
+                        .collect();
+                    println!(
+                        "ok {}: mission `{}`, {}",
+                        path.display(),
+                        set.name,
+                        on.join(", ")
+                    );
+                }
                 Err(errors) => all.extend(errors),
             },
             DocumentKind::Platform => match load_platform(path) {

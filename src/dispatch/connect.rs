@@ -7,9 +7,11 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use super::agent::AgentCore;
+use super::capture::{CaptureRequest, CaptureResult};
 use super::client::{ClientSettings, ZenohExecutor};
 use super::driver::Driver;
-use super::runner::DispatchFailure;
+use super::messages::{ExecutionResult, JointState, Plan};
+use super::runner::{DispatchFailure, Executor};
 use super::serve::AgentServer;
 use super::transport::{Endpoints, Keys, TransportError, free_loopback_port, open};
 use crate::settings::{DispatchMode, DispatchSettings};
@@ -31,6 +33,20 @@ pub struct Link {
     pub agent: Option<AgentServer>,
     /// A line for people: how dispatch goes.
     pub description: String,
+}
+
+impl Executor for Link {
+    fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
+        self.executor.execute(plan)
+    }
+
+    fn capture(&mut self, request: &CaptureRequest) -> Result<CaptureResult, DispatchFailure> {
+        self.executor.capture(request)
+    }
+
+    fn state(&mut self) -> Result<JointState, DispatchFailure> {
+        self.executor.state()
+    }
 }
 
 /// Why the runner could not reach its platform.

@@ -31,7 +31,7 @@ pub use messages::{
 pub use reply::{
     MEASURED_LIMIT_TOLERANCE_RAD, ReplyError, check_capture, check_execution, check_joint_state,
 };
-pub use runner::{DispatchFailure, Executor};
+pub use runner::{DispatchFailure, Executor, Unreachable};
 pub use serve::AgentServer;
 pub use transport::{
     Endpoints, Keys, TransportError, free_loopback_port, open, open_router, session_config,

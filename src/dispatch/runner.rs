@@ -38,6 +38,36 @@ pub trait Executor {
     }
 }
 
+/// The executor of a platform that could not be reached: every request fails with why, so a
+/// mission that spans platforms fails that platform's targets and no other's.
+#[derive(Clone, Debug)]
+pub struct Unreachable {
+    /// Why the platform could not be reached.
+    pub why: DispatchFailure,
+}
+
+impl Unreachable {
+    fn fail<T>(&self) -> Result<T, DispatchFailure> {
+        Err(DispatchFailure {
+            message: format!("the platform was never reached: {}", self.why),
+        })
+    }
+}
+
+impl Executor for Unreachable {
+    fn execute(&mut self, _plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
+        self.fail()
+    }
+
+    fn capture(&mut self, _request: &CaptureRequest) -> Result<CaptureResult, DispatchFailure> {
+        self.fail()
+    }
+
+    fn state(&mut self) -> Result<JointState, DispatchFailure> {
+        self.fail()
+    }
+}
+
 impl Executor for AgentCore {
     fn execute(&mut self, plan: &Plan) -> Result<ExecutionResult, DispatchFailure> {
         Ok(self.handle(plan, &mut |_| {}))

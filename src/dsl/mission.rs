@@ -21,7 +21,15 @@ pub struct MissionSpec {
     pub description: Option<String>,
     /// The platform: a name (`tabletop` → `robots/platforms/tabletop.yaml`, searched from the
     /// spec's folder upwards), a path to a platform file relative to the spec, or an inline one.
-    pub platform: PlatformRef,
+    /// A mission that spans platforms lists `platforms` instead.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform: Option<PlatformRef>,
+    /// A mission that spans platforms: one section per platform, each with its own robot
+    /// overrides, survey, scene and targets. The platforms run concurrently, each section's
+    /// targets in order; the report has a section per platform. Instead of `platform`,
+    /// `robot`, `survey`, `scene` and `targets`; everything else is shared.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub platforms: Vec<PlatformSection>,
     /// Overrides of the platform's robot section (camera mount, intrinsics, postures, start).
     #[serde(default)]
     pub robot: RobotSpec,
@@ -56,6 +64,27 @@ pub struct MissionSpec {
     /// Settings of `cylrun bench` (a benchmark spec may have no targets: it generates them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bench: Option<BenchSpec>,
+}
+
+/// One platform's part of a mission that spans platforms.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlatformSection {
+    /// The platform, as in a mission's `platform`.
+    pub platform: PlatformRef,
+    /// Overrides of the platform's robot section.
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// The posture this platform's arm moves to before its first target.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub survey: Option<PostureRef>,
+    /// Obstacles added to this platform's scene, in its world frame.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub scene: Vec<ObstacleSpec>,
+    /// This platform's cavities, in order; ids are unique on the platform (the report names a
+    /// target by its platform's section and its id).
+    #[serde(default)]
+    pub targets: Vec<TargetSpec>,
 }
 
 /// Where the platform comes from.

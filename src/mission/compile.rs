@@ -7,11 +7,12 @@ use std::path::Path;
 use sha2::{Digest, Sha256};
 
 use super::checks::Checker;
+use super::legs::{Leg, legs};
 use super::platform::{compile_platform, obstacles, resolve_platform_file};
 use super::robot::{CompiledRobot, Layer, resolve_posture};
-use super::settings::{check_zenoh_config, compile_settings};
-use super::targets::{compile_targets, constraints};
-use super::types::Mission;
+use super::settings::{StageSettings, check_zenoh_config, compile_settings};
+use super::targets::{TargetScope, compile_targets, constraints};
+use super::types::{Mission, MissionSet};
 use crate::dsl::{
     Anchor, ErrorKind, Loaded, MissionSpec, PlatformRef, SourceFile, SpecError, load_mission_spec,
     load_platform_spec,
@@ -19,70 +20,161 @@ use crate::dsl::{
 use crate::observe::Constraints;
 use crate::robot::Chain;
 
-/// Loads, compiles and checks a mission.
+/// Loads, compiles and checks a mission of one platform.
 ///
 /// # Errors
-/// Every error found in the mission, its platform file and its URDF, each at its node.
+/// Every error found in the mission, its platform file and its URDF, each at its node; a
+/// mission that spans platforms is an error here (the main job runs those: [`load_missions`]).
 pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
+    let mut set = load_missions(path)?;
+    if set.spans_platforms {
+        let names: Vec<&str> = set
+            .missions
+            .iter()
+            .map(|m| m.platform.name.as_str())
+            .collect();
+        return Err(vec![
+            SpecError::at(
+                ErrorKind::Type,
+                &set.missions[0].source,
+                "/platforms",
+                Anchor::Key,
+                format!(
+                    "this command takes a mission of one platform; this one spans {}",
+                    names.join(", ")
+                ),
+                "`platform: <name>`",
+            )
+            .with_help("`cylrun SPEC` and `cylrun validate` run missions that span platforms"),
+        ]);
+    }
+    Ok(set.missions.remove(0))
+}
+
+/// Loads, compiles and checks a mission: one [`Mission`] per platform it names.
+///
+/// # Errors
+/// Every error found in the mission, its platform files and their URDFs, each at its node.
+pub fn load_missions(path: &Path) -> Result<MissionSet, Vec<SpecError>> {
     let loaded: Loaded<MissionSpec> = load_mission_spec(path)?;
     let spec = &loaded.spec;
     let file = &loaded.file;
+    let legs = legs(spec, file)?;
     let mut errors = Vec::new();
+    let mut check = Checker {
+        file,
+        errors: &mut errors,
+    };
+    let settings = compile_settings(&mut check, spec, path);
+    check_zenoh_config(&mut check, &settings.dispatch);
+    let mut missions = Vec::new();
+    for leg in &legs {
+        let mission = compile_leg(path, &loaded, leg, &settings, &mut errors);
+        if let Some(m) = mission {
+            if let Some(twin) = missions
+                .iter()
+                .find(|o: &&Mission| o.platform.name == m.platform.name)
+            {
+                errors.push(SpecError::at(
+                    ErrorKind::Duplicate,
+                    file,
+                    &format!("{}/platform", leg.at),
+                    Anchor::Value,
+                    format!("platform `{}` has two sections", twin.platform.name),
+                    "one section per platform",
+                ));
+            }
+            missions.push(m);
+        }
+    }
+    dedupe(&mut errors);
+    if !errors.is_empty() || missions.len() != legs.len() {
+        return Err(not_empty(errors, file));
+    }
+    Ok(MissionSet {
+        name: spec.name.clone(),
+        description: spec.description.clone(),
+        spec_path: path.to_owned(),
+        spec_sha256: hex_sha256(file.text.as_bytes()),
+        spans_platforms: !spec.platforms.is_empty(),
+        missions,
+    })
+}
 
+/// One platform's mission.
+fn compile_leg(
+    path: &Path,
+    loaded: &Loaded<MissionSpec>,
+    leg: &Leg<'_>,
+    settings: &StageSettings,
+    errors: &mut Vec<SpecError>,
+) -> Option<Mission> {
+    let spec = &loaded.spec;
+    let file = &loaded.file;
+    let at = &leg.at;
     let platform_loaded;
-    let (platform_spec, platform_file, platform_pointer) = match &spec.platform {
-        PlatformRef::Inline(inline) => (inline.as_ref(), file, "/platform"),
+    let platform_pointer = format!("{at}/platform");
+    let (platform_spec, platform_file, platform_pointer) = match leg.platform {
+        PlatformRef::Inline(inline) => (inline.as_ref(), file, platform_pointer.as_str()),
         PlatformRef::File(name) => {
-            let resolved = resolve_platform_file(path, name).map_err(|tried| {
-                let list: Vec<String> = tried.iter().map(|p| p.display().to_string()).collect();
-                vec![
-                    SpecError::at(
-                        ErrorKind::UnknownName,
-                        file,
-                        "/platform",
-                        Anchor::Value,
-                        format!("unknown platform `{name}`"),
-                        "a platform name or a platform file",
-                    )
-                    .with_help(format!("tried: {}", list.join(", "))),
-                ]
-            })?;
-            platform_loaded = load_platform_spec(&resolved)?;
+            let resolved = match resolve_platform_file(path, name) {
+                Ok(resolved) => resolved,
+                Err(tried) => {
+                    let list: Vec<String> = tried.iter().map(|p| p.display().to_string()).collect();
+                    errors.push(
+                        SpecError::at(
+                            ErrorKind::UnknownName,
+                            file,
+                            &platform_pointer,
+                            Anchor::Value,
+                            format!("unknown platform `{name}`"),
+                            "a platform name or a platform file",
+                        )
+                        .with_help(format!("tried: {}", list.join(", "))),
+                    );
+                    return None;
+                }
+            };
+            match load_platform_spec(&resolved) {
+                Ok(l) => platform_loaded = l,
+                Err(mut e) => {
+                    errors.append(&mut e);
+                    return None;
+                }
+            }
             (&platform_loaded.spec, &platform_loaded.file, "")
         }
     };
     let mission_robot = Layer {
-        spec: &spec.robot,
+        spec: leg.robot,
         file,
-        pointer: "/robot".to_owned(),
+        pointer: format!("{at}/robot"),
     };
     let compiled = compile_platform(
         platform_spec,
         platform_file,
         platform_pointer,
         &mission_robot,
-        &mut errors,
+        errors,
     );
     let (mut platform, robot) = compiled;
-    let mut check = Checker {
-        file,
-        errors: &mut errors,
-    };
+    let errors_before = errors.len();
+    let mut check = Checker { file, errors };
 
     let mut names: BTreeSet<String> = platform.scene.iter().map(|o| o.name.clone()).collect();
     let fixture = obstacles(
         &mut check,
-        "/scene",
-        &spec.scene,
+        &format!("{at}/scene"),
+        leg.scene,
         &platform.world_from_base,
         &mut names,
     );
     platform.scene.extend(fixture);
 
-    if spec.targets.is_empty() && spec.bench.is_none() {
+    if leg.targets.is_empty() && spec.bench.is_none() {
         check.error(
             ErrorKind::OutOfRange,
-            "/targets",
+            &format!("{at}/targets"),
             "the mission has no targets",
             "at least one target",
         );
@@ -95,27 +187,32 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
         &Constraints::default(),
         fx,
     );
-    let targets = compile_targets(
-        &mut check,
-        spec,
+    let scope = TargetScope {
+        at,
         path,
-        robot.as_ref(),
-        &platform.world_from_base,
-        &names,
-        &defaults,
-    );
-    let settings = compile_settings(&mut check, spec, path);
-    let parts = robot.as_ref().map(|r| robot_parts(&mut check, spec, r));
-    check_zenoh_config(&mut check, &settings.dispatch);
-
-    let (Some(robot), Some(parts), true) = (robot, parts, errors.is_empty()) else {
-        return Err(not_empty(errors, file));
+        robot: robot.as_ref(),
+        world_from_base: &platform.world_from_base,
+        obstacle_names: &names,
+        defaults: &defaults,
     };
-    let (Some(start), Some(wrist_joints)) = (robot.start.clone(), parts.wrist_joints) else {
-        return Err(not_empty(errors, file));
+    let targets = compile_targets(&mut check, leg.targets, &scope);
+    let parts = robot
+        .as_ref()
+        .map(|r| robot_parts(&mut check, spec, leg, r));
+
+    let (Some(robot), Some(parts)) = (robot, parts) else {
+        return None;
+    };
+    let (Some(start), Some(wrist_joints), true) = (
+        robot.start.clone(),
+        parts.wrist_joints,
+        errors.len() == errors_before,
+    ) else {
+        return None;
     };
     let dof = robot.model.chain.dof();
-    Ok(Mission {
+    let settings = settings.clone();
+    Some(Mission {
         name: spec.name.clone(),
         description: spec.description.clone(),
         spec_path: path.to_owned(),
@@ -140,6 +237,13 @@ pub fn load_mission(path: &Path) -> Result<Mission, Vec<SpecError>> {
     })
 }
 
+/// Drops repeated errors (the same node and message): shared sections are checked once per
+/// platform.
+fn dedupe(errors: &mut Vec<SpecError>) {
+    let mut seen = BTreeSet::new();
+    errors.retain(|e| seen.insert((e.file.clone(), e.pointer.clone(), e.message.clone())));
+}
+
 /// What the mission adds to its robot: the survey posture, the E_wrist joints, the extra seed
 /// centres (each `None`/left out where it has an error in `check`).
 struct RobotParts {
@@ -148,16 +252,21 @@ struct RobotParts {
     seed_around: Vec<Vec<f64>>,
 }
 
-fn robot_parts(check: &mut Checker<'_>, spec: &MissionSpec, robot: &CompiledRobot) -> RobotParts {
+fn robot_parts(
+    check: &mut Checker<'_>,
+    spec: &MissionSpec,
+    leg: &Leg<'_>,
+    robot: &CompiledRobot,
+) -> RobotParts {
     let file = check.file;
     let mut seed_around = Vec::new();
-    let survey = spec.survey.as_ref().and_then(|reference| {
+    let survey = leg.survey.and_then(|reference| {
         resolve_posture(
             reference,
             &robot.postures(),
             &robot.model.chain,
             file,
-            "/survey",
+            &format!("{}/survey", leg.at),
             check.errors,
         )
     });

@@ -5,14 +5,15 @@
 
 mod checks;
 mod compile;
+mod legs;
 mod platform;
 mod robot;
 mod settings;
 mod targets;
 mod types;
 
-pub use compile::{hex_sha256, load_mission};
+pub use compile::{hex_sha256, load_mission, load_missions};
 pub use platform::{load_platform, resolve_platform_file};
 pub use robot::CompiledRobot;
 pub use settings::StageSettings;
-pub use types::{Cavity, Mission, TargetSource, TargetTask};
+pub use types::{Cavity, Mission, MissionSet, TargetSource, TargetTask};

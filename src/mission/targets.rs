@@ -9,26 +9,46 @@ use nalgebra::{Point3, Unit, Vector3};
 use super::checks::Checker;
 use super::robot::{CompiledRobot, Postures, relative_to, resolve_posture};
 use super::types::{Cavity, TargetSource, TargetTask};
-use crate::dsl::{ErrorKind, FrameKind, MissionSpec, ObservationSpec, PoseSourceSpec, SourceSpec};
+use crate::dsl::{ErrorKind, FrameKind, ObservationSpec, PoseSourceSpec, SourceSpec, TargetSpec};
 use crate::observe::{Constraints, camera_fk};
 use crate::robot::Iso;
 
-/// Compiles every target of `spec`; a target with an error is left out (the error is in
-/// `check`). `names` are the scene's obstacle names (a colliding target may not reuse one).
+/// What the targets of one platform are compiled against.
+pub(super) struct TargetScope<'a> {
+    /// Pointer of the platform's part of the spec (`""` or `/platforms/<i>`).
+    pub at: &'a str,
+    /// The spec file (paths are relative to it).
+    pub path: &'a Path,
+    /// The robot, when it compiled.
+    pub robot: Option<&'a CompiledRobot>,
+    /// The platform's base in its world frame.
+    pub world_from_base: &'a Iso,
+    /// The scene's obstacle names (a colliding target may not reuse one).
+    pub obstacle_names: &'a BTreeSet<String>,
+    /// The mission-wide observation constraints.
+    pub defaults: &'a Constraints,
+}
+
+/// Compiles `specs`, one platform's targets (their ids unique on the platform); a target with
+/// an error is left out (the error is in `check`).
 pub(super) fn compile_targets(
     check: &mut Checker<'_>,
-    spec: &MissionSpec,
-    path: &Path,
-    robot: Option<&CompiledRobot>,
-    world_from_base: &Iso,
-    names: &BTreeSet<String>,
-    defaults: &Constraints,
+    specs: &[TargetSpec],
+    scope: &TargetScope<'_>,
 ) -> Vec<TargetTask> {
+    let TargetScope {
+        path,
+        robot,
+        world_from_base,
+        obstacle_names: names,
+        defaults,
+        ..
+    } = *scope;
     let fx = robot.map_or(615.0, |r| r.model.intrinsics.fx);
     let mut ids = BTreeSet::new();
     let mut targets = Vec::new();
-    for (i, target) in spec.targets.iter().enumerate() {
-        let at = format!("/targets/{i}");
+    for (i, target) in specs.iter().enumerate() {
+        let at = format!("{}/targets/{i}", scope.at);
         if !ids.insert(target.id.clone()) {
             check.error(
                 ErrorKind::Duplicate,

@@ -13,7 +13,25 @@ use crate::settings::{
     RefineSettings, SearchSettings, Weights,
 };
 
-/// A mission ready to run.
+/// What a mission file compiles to: one [`Mission`] per platform it names.
+#[derive(Clone, Debug)]
+pub struct MissionSet {
+    /// Mission name.
+    pub name: String,
+    /// Description.
+    pub description: Option<String>,
+    /// The spec file.
+    pub spec_path: PathBuf,
+    /// SHA-256 of the spec file's bytes, hex.
+    pub spec_sha256: String,
+    /// Whether the file lists `platforms` (the report then has a section per platform, even
+    /// for one).
+    pub spans_platforms: bool,
+    /// One mission per platform, in the file's order, each with its own targets.
+    pub missions: Vec<Mission>,
+}
+
+/// A mission ready to run: one platform and its targets.
 #[derive(Clone, Debug)]
 pub struct Mission {
     /// Mission name.

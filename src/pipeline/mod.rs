@@ -3,6 +3,7 @@
 //! target's record; and the pieces `cylrun solve` and the benchmarks use on their own.
 
 mod captures;
+mod fleet;
 mod motion;
 mod planning;
 mod run;
@@ -13,6 +14,7 @@ mod target;
 mod visit;
 mod world;
 
+pub use fleet::{ConnectFn, Connected, FleetRunOptions, run_missions};
 pub use motion::plan_message;
 pub use planning::{PlanAttempts, PlanningProblem, plan_candidates};
 pub use run::{Event, RunError, RunOptions, new_run_id, platform_info, run_mission};

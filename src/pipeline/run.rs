@@ -32,6 +32,8 @@ pub enum Event {
     Stage(&'static str),
     /// A target ended.
     TargetDone(String, Outcome),
+    /// The report as just rewritten (after every target, and at the end).
+    Reported(Box<Report>),
 }
 
 /// How a mission runs: where plans go, where the report goes, who hears about progress.
@@ -173,7 +175,7 @@ impl Runner<'_> {
     }
 }
 
-fn empty_report(mission: &Mission, scene: &[Obstacle], run_id: &str) -> Report {
+pub(super) fn empty_report(mission: &Mission, scene: &[Obstacle], run_id: &str) -> Report {
     let chain = &mission.robot.chain;
     Report {
         schema_version: REPORT_SCHEMA_VERSION,
@@ -237,6 +239,7 @@ impl Runner<'_> {
         if let Some(out) = &self.out {
             write_report(out, &self.report)?;
         }
+        (self.progress)(Event::Reported(Box::new(self.report.clone())));
         Ok(())
     }
 }

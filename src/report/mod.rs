@@ -5,6 +5,7 @@
 mod build;
 mod candidate;
 mod evidence;
+mod fleet;
 mod html;
 mod perception;
 mod photos;
@@ -18,6 +19,9 @@ mod write;
 pub use build::{summarize, target_report};
 pub use candidate::CandidateReport;
 pub use evidence::{SourceFailed, TargetEvidence, Verified, Visit, VisitEnd};
+pub use fleet::{
+    FleetReport, PlatformSection, fleet_summary_table, write_fleet_report, write_section,
+};
 pub use html::render_html;
 pub use perception::PerceptionRecord;
 pub use planning::{PlanStatus, PlanningRecord};

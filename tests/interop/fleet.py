@@ -5,8 +5,9 @@ Usage: python fleet.py CYLRUN OUT_DIR
 Starts the official eclipse-zenoh router (tools/zenoh_router.py) with robots/zenoh/router.json5
 (user/password authentication), the tabletop and A2 agents with agent.json5 (their ACL), both
 connected to it; then runs the tabletop and A2 missions at once as `runner` through the router:
-each must exit 0 with 5/5 verified. Before that, `cylrun agents` as `observer` lists both; after,
-an `observer` run must be denied (exit 3).
+each must exit 0 with 5/5 verified; then the mission that spans both platforms
+(specs/astm_fleet.yaml) must verify 5/5 on each, one report with a section per platform. Before
+that, `cylrun agents` as `observer` lists both; after, an `observer` run must be denied (exit 3).
 Exits non-zero on the first failed check.
 """
 
@@ -66,6 +67,15 @@ def main():
             with open(os.path.join(out, "report.json")) as f:
                 summary = json.load(f)["summary"]
             check(summary["succeeded"] == 5, f"the {name} mission verifies 5/5 ({summary['succeeded']})")
+        out = os.path.join(OUT, "fleet")
+        both = subprocess.run([CYLRUN, "specs/astm_fleet.yaml", "--zenoh-config", "robots/zenoh/runner.json5",
+                               "--connect", router, "--out", out], cwd=ROOT, capture_output=True, text=True,
+                              timeout=300)
+        tail = "" if both.returncode == 0 else f": {both.stderr.strip()[-2000:]}"
+        check(both.returncode == 0, f"the two-platform mission exits 0 ({both.returncode}){tail}")
+        with open(os.path.join(out, "report.json")) as f:
+            sections = {p["platform"]: p["report"]["summary"]["succeeded"] for p in json.load(f)["platforms"]}
+        check(sections == {"tabletop": 5, "a2": 5}, f"one report, a section per platform, 5/5 each ({sections})")
         observer = subprocess.run([CYLRUN, "specs/astm_bottom.yaml", "--zenoh-config", "robots/zenoh/observer.json5",
                                    "--connect", router, "--out", os.path.join(OUT, "observer")], cwd=ROOT,
                                   capture_output=True, text=True, timeout=300)

@@ -8,6 +8,7 @@ mod common;
 mod dispatch;
 mod evidence;
 mod fk;
+mod fleet;
 mod mission;
 mod perception;
 mod replies;
