@@ -55,6 +55,7 @@ pub mod mission;
 pub mod observe;
 pub mod perceive;
 pub mod pipeline;
+pub mod piper;
 pub mod plan;
 pub mod platform;
 pub mod refine;

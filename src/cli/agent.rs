@@ -6,8 +6,9 @@ use std::sync::Arc;
 use clap::Args;
 
 use super::agents::SessionArgs;
+use super::driver::{CanArgs, DriverKind, piper_driver};
 use super::{Exit, Failure};
-use crate::dispatch::{AgentCore, AgentServer, Endpoints, PlatformInfo, open};
+use crate::dispatch::{AgentCore, AgentServer, Driver, Endpoints, PlatformInfo, open};
 use crate::mission::load_platform;
 use crate::settings::ExecutionSettings;
 use crate::sim::SimulatedArm;
@@ -24,7 +25,8 @@ pub struct AgentArgs {
     /// Where the session connects, its configuration and key prefix.
     #[command(flatten)]
     pub session: SessionArgs,
-    /// Playback speed of the simulated arm: 1 real time, 0 instant.
+    /// Playback speed of the simulated arm: 1 real time, 0 instant; with `--can emulator` the
+    /// emulated arm's clock (wall seconds per arm second, at least 0.05).
     #[arg(long, default_value_t = 1.0)]
     pub realtime: f64,
     /// σ of the simulated tracking error per joint, rad.
@@ -50,6 +52,13 @@ pub struct AgentArgs {
     /// 16 MiB).
     #[arg(long)]
     pub max_payload_bytes: Option<usize>,
+    /// What moves the arm: `simulated` (default), or `piper`: the AgileX Piper over CAN
+    /// (`--can`).
+    #[arg(long, value_enum, default_value_t = DriverKind::Simulated)]
+    pub driver: DriverKind,
+    /// The Piper's bus.
+    #[command(flatten)]
+    pub can: CanArgs,
     /// Simulate the eye-in-hand camera with this mission's true scene (answers `capture`); of
     /// a mission that spans platforms, the part on this agent's platform.
     #[arg(long)]
@@ -106,7 +115,7 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
         rng_seed: args.seed,
         realtime_factor: args.realtime,
     };
-    let mut arm = SimulatedArm::new(info, start, model);
+    let mut camera = None;
     if let Some(spec) = &args.camera_scene {
         let set = crate::mission::load_missions(spec).map_err(Failure::spec)?;
         // A mission that spans platforms: the part on this agent's platform.
@@ -121,9 +130,19 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
                 platform.name
             )));
         };
-        arm = arm.with_camera(crate::sim::SimCamera::for_mission(m));
+        camera = Some(crate::sim::SimCamera::for_mission(m));
     }
-    let core = Arc::new(AgentCore::new(Box::new(arm)));
+    let driver: Box<dyn Driver> = match args.driver {
+        DriverKind::Piper => piper_driver(&args.can, info, &start, args.realtime, camera)?,
+        DriverKind::Simulated => {
+            let arm = SimulatedArm::new(info, start, model);
+            Box::new(match camera {
+                Some(c) => arm.with_camera(c),
+                None => arm,
+            })
+        }
+    };
+    let core = Arc::new(AgentCore::new(driver));
     let listen = if args.listen.is_empty()
         && args.session.connect.is_empty()
         && args.session.zenoh_config.is_none()

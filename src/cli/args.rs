@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use super::MessageFormat;
-use super::{agent, agents, bench_fleet, perceive};
+use super::{agent, agents, bench_fleet, driver, perceive};
 
 /// cylrun: inspect the bottom of cylindrical cavities with an eye-in-hand camera.
 ///
@@ -27,6 +27,13 @@ pub struct Cli {
     /// The command.
     #[command(subcommand)]
     pub command: Option<Command>,
+}
+
+/// `cylrun piper …`.
+#[derive(Debug, Subcommand)]
+pub enum PiperCommand {
+    /// Print the arm's firmware version, control mode, status, error flags, motors and joints.
+    Status(driver::StatusArgs),
 }
 
 /// Subcommands.
@@ -119,8 +126,11 @@ pub enum Command {
     },
     /// Estimate an opening's centre and axis from an image and its body and rim masks.
     Perceive(perceive::PerceiveArgs),
-    /// Serve one platform over Zenoh: check and execute plans on the simulated arm.
+    /// Serve one platform over Zenoh: check and execute plans on the simulated arm or a Piper.
     Agent(agent::AgentArgs),
+    /// The AgileX Piper over CAN: diagnostics.
+    #[command(subcommand)]
+    Piper(PiperCommand),
     /// List the platforms whose agents are alive: driver, protocol, busy or idle.
     Agents(agents::AgentsArgs),
     /// Derive a robot's self-collision matrix by sampling (like MoveIt's setup assistant).

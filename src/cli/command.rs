@@ -2,10 +2,10 @@
 
 use clap::Parser;
 
-use super::args::{Cli, Command};
+use super::args::{Cli, Command, PiperCommand};
 use super::{Exit, Failure};
 use super::{
-    agent, agents, bench, bench_fleet, bench_perception, perceive, render, run, schema,
+    agent, agents, bench, bench_fleet, bench_perception, driver, perceive, render, run, schema,
     self_collision, solve, validate,
 };
 
@@ -55,6 +55,7 @@ fn command(cli: Cli) -> Result<Exit, Failure> {
         ),
         (Some(Command::Agent(args)), _) => agent::run(&args),
         (Some(Command::Agents(args)), _) => agents::run(&args),
+        (Some(Command::Piper(PiperCommand::Status(args))), _) => driver::status(&args),
         (Some(Command::BenchFleet(args)), _) => bench_fleet::run(&args),
         (Some(Command::Perceive(args)), _) => perceive::run(&args),
         (

@@ -30,6 +30,9 @@ pub enum Failure {
     /// The agent's session could not be opened or its keys declared.
     #[error(transparent)]
     Transport(#[from] TransportError),
+    /// The Piper did not answer on its bus.
+    #[error(transparent)]
+    Piper(#[from] crate::piper::PiperError),
     /// A run that could not start or write its report.
     #[error(transparent)]
     Run(#[from] RunError),
@@ -70,7 +73,7 @@ impl Failure {
                 | BenchError::Robot(_) => Exit::InvalidInput,
                 BenchError::Threads { .. } => Exit::Internal,
             },
-            Self::Connect(_) | Self::Transport(_) => Exit::Dispatch,
+            Self::Connect(_) | Self::Transport(_) | Self::Piper(_) => Exit::Dispatch,
             Self::Run(_) | Self::Write { .. } => Exit::Internal,
         }
     }

@@ -8,6 +8,7 @@ mod bench;
 mod bench_fleet;
 mod bench_perception;
 mod command;
+mod driver;
 mod exit;
 mod failure;
 mod perceive;

@@ -27,6 +27,32 @@ pub struct SimCamera {
     pub tip_from_camera: Iso,
     /// Intrinsics.
     pub intrinsics: Intrinsics,
+    /// Images taken so far (each is rendered with its own noise seed).
+    pub captures: u64,
+}
+
+impl SimCamera {
+    /// An image of the true scene from joint state `q`, with each tube's masks.
+    pub fn capture(&mut self, q: &[f64]) -> Capture {
+        let pose = crate::observe::camera_fk(&self.chain, q, &self.tip_from_camera);
+        let mut scene = self.scene.clone();
+        scene.seed = scene.seed.wrapping_add(self.captures);
+        self.captures += 1;
+        let r = scene.render(&pose, &self.intrinsics);
+        let masks = scene
+            .tubes
+            .iter()
+            .zip(r.body)
+            .zip(r.opening)
+            .map(|((t, b), o)| (t.id.clone(), b, o))
+            .collect();
+        Capture {
+            rgb: r.rgb,
+            masks,
+            joints: q.to_vec(),
+            intrinsics: self.intrinsics,
+        }
+    }
 }
 
 /// A simulated arm.
@@ -36,7 +62,6 @@ pub struct SimulatedArm {
     model: ExecutionSettings,
     rng: Xoshiro256PlusPlus,
     camera: Option<SimCamera>,
-    captures: u64,
 }
 
 impl SimulatedArm {
@@ -48,7 +73,6 @@ impl SimulatedArm {
             rng: Xoshiro256PlusPlus::seed_from_u64(model.rng_seed),
             model,
             camera: None,
-            captures: 0,
         }
     }
 
@@ -193,31 +217,8 @@ impl Driver for SimulatedArm {
     }
 
     fn capture(&mut self) -> Result<Capture, CaptureError> {
-        self.render()
-    }
-}
-
-impl SimulatedArm {
-    fn render(&mut self) -> Result<Capture, CaptureError> {
-        let camera = self.camera.as_ref().ok_or(CaptureError::NoScene)?;
-        let pose = crate::observe::camera_fk(&camera.chain, &self.state, &camera.tip_from_camera);
-        let mut scene = camera.scene.clone();
-        scene.seed = scene.seed.wrapping_add(self.captures);
-        self.captures += 1;
-        let r = scene.render(&pose, &camera.intrinsics);
-        let masks = scene
-            .tubes
-            .iter()
-            .zip(r.body)
-            .zip(r.opening)
-            .map(|((t, b), o)| (t.id.clone(), b, o))
-            .collect();
-        Ok(Capture {
-            rgb: r.rgb,
-            masks,
-            joints: self.state.clone(),
-            intrinsics: camera.intrinsics,
-        })
+        let camera = self.camera.as_mut().ok_or(CaptureError::NoScene)?;
+        Ok(camera.capture(&self.state))
     }
 }
 

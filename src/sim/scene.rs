@@ -78,6 +78,7 @@ impl SimCamera {
             chain: mission.robot.chain.clone(),
             tip_from_camera: mission.robot.tip_from_camera,
             intrinsics: mission.robot.intrinsics,
+            captures: 0,
         }
     }
 }

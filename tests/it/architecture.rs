@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use super::common::at;
 
 /// The pipeline order of the top-level modules: each may import only those before it.
-const ORDER: [&str; 20] = [
+const ORDER: [&str; 21] = [
     "settings",
     "robot",
     "dsl",
@@ -25,6 +25,7 @@ const ORDER: [&str; 20] = [
     "plan",
     "dispatch",
     "sim",
+    "piper",
     "verify",
     "report",
     "pipeline",

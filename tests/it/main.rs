@@ -11,6 +11,7 @@ mod fk;
 mod fleet;
 mod mission;
 mod perception;
+mod piper;
 mod replies;
 mod router;
 mod solver;

@@ -1,0 +1,158 @@
+//! What moves the arm behind `cylrun agent`: the simulated arm, or the AgileX Piper over CAN
+//! (a SocketCAN interface, or the firmware emulator in-process); and `cylrun piper status`.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::{Args, ValueEnum};
+
+use super::{Exit, Failure};
+use crate::dispatch::{Driver, PlatformInfo};
+use crate::mission::load_platform;
+use crate::piper::{
+    ArmLink, CanLog, CanRx, CanTx, EmulatorConfig, Faults, Logged, PiperDriver, PiperError,
+    PiperSettings, open_socketcan, spawn_emulator,
+};
+use crate::sim::SimCamera;
+
+/// The drivers `cylrun agent` has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum DriverKind {
+    /// cylrun's simulated arm.
+    Simulated,
+    /// The AgileX Piper over CAN (`--can`).
+    Piper,
+}
+
+/// The CAN flags of `cylrun agent` and `cylrun piper status`.
+#[derive(Debug, Args)]
+pub struct CanArgs {
+    /// The SocketCAN interface of the Piper (`can0`), or `emulator`: a model of the Piper's
+    /// firmware in this process.
+    #[arg(long)]
+    pub can: Option<String>,
+    /// Write every CAN frame sent and received to this file, in `candump -L` format.
+    #[arg(long)]
+    pub can_log: Option<PathBuf>,
+}
+
+/// A bus: its name and both halves.
+type Bus = (String, Box<dyn CanTx>, Box<dyn CanRx>);
+
+/// The bus `args.can` names, both halves logged when asked; `emulator` is the arm the emulator
+/// models, when the bus is the emulator.
+fn open_bus(args: &CanArgs, emulator: Option<EmulatorConfig>) -> Result<Bus, Failure> {
+    let Some(name) = args.can.as_deref() else {
+        return Err(Failure::Input(
+            "--driver piper needs --can: an interface (`can0`) or `emulator`".to_owned(),
+        ));
+    };
+    let (tx, rx): (Box<dyn CanTx>, Box<dyn CanRx>) = if name == "emulator" {
+        let Some(config) = emulator else {
+            return Err(Failure::Input(
+                "--can emulator needs --platform: the arm to emulate".to_owned(),
+            ));
+        };
+        let (end, _thread) = spawn_emulator(config);
+        let (tx, rx) = end.split();
+        (Box::new(tx), Box::new(rx))
+    } else {
+        let (tx, rx) = open_socketcan(name).map_err(PiperError::from)?;
+        (Box::new(tx), Box::new(rx))
+    };
+    let Some(path) = &args.can_log else {
+        return Ok((name.to_owned(), tx, rx));
+    };
+    let log = CanLog::create(path, name).map_err(|e| Failure::write(path, e))?;
+    let tx = Box::new(Logged {
+        inner: tx,
+        log: log.clone(),
+    });
+    Ok((name.to_owned(), tx, Box::new(Logged { inner: rx, log })))
+}
+
+/// The emulator of a platform's arm, at `start`, its clock at `time_scale`.
+fn emulated(info: &PlatformInfo, start: &[f64], time_scale: f64) -> EmulatorConfig {
+    EmulatorConfig {
+        lower: info.lower_rad.clone(),
+        upper: info.upper_rad.clone(),
+        velocity: info.velocity_rad_s.clone(),
+        start: start.to_vec(),
+        lag_s: 0.03,
+        time_scale,
+        faults: Faults::default(),
+    }
+}
+
+/// The Piper driver on the bus `args` names (the emulator's clock at `realtime`, at least
+/// 0.05), with a simulated camera when there is one.
+///
+/// # Errors
+/// [`Failure`] when the bus cannot be opened or the arm stays silent.
+pub fn piper_driver(
+    args: &CanArgs,
+    info: PlatformInfo,
+    start: &[f64],
+    realtime: f64,
+    camera: Option<SimCamera>,
+) -> Result<Box<dyn Driver>, Failure> {
+    let emulator = args.can.as_deref() == Some("emulator");
+    let time_scale = if emulator { realtime.max(0.05) } else { 1.0 };
+    let config = emulator.then(|| emulated(&info, start, time_scale));
+    let (bus, tx, rx) = open_bus(args, config)?;
+    let settings = PiperSettings {
+        time_scale,
+        ..PiperSettings::default()
+    };
+    let driver = PiperDriver::connect(info, &bus, tx, rx, settings)?;
+    Ok(match camera {
+        Some(c) => Box::new(driver.with_camera(c)),
+        None => Box::new(driver),
+    })
+}
+
+/// Arguments of `cylrun piper status`.
+#[derive(Debug, Args)]
+pub struct StatusArgs {
+    /// The bus.
+    #[command(flatten)]
+    pub can: CanArgs,
+    /// With `--can emulator`: the platform file whose arm is emulated.
+    #[arg(long)]
+    pub platform: Option<PathBuf>,
+}
+
+/// `cylrun piper status`: firmware, modes, status, error flags and joints, then exit.
+pub fn status(args: &StatusArgs) -> Result<Exit, Failure> {
+    let config = match (&args.platform, args.can.can.as_deref()) {
+        (Some(path), Some("emulator")) => {
+            let (platform, robot) = load_platform(path).map_err(Failure::spec)?;
+            let info = PlatformInfo::of(&platform, &robot.model.chain);
+            let start = robot
+                .start
+                .clone()
+                .unwrap_or_else(|| vec![0.0; info.joint_names.len()]);
+            Some(emulated(&info, &start, 1.0))
+        }
+        _ => None,
+    };
+    let (bus, tx, rx) = open_bus(&args.can, config)?;
+    let mut link = ArmLink::start(&bus, tx, rx);
+    link.send(&crate::piper::Command::QueryFirmware)
+        .map_err(PiperError::from)?;
+    let wait = Duration::from_secs(1);
+    let m = link
+        .wait_for(wait, |m| {
+            m.fresh(wait) && m.firmware_version().is_some() && m.motors_seen()
+        })
+        .or_else(|m| if m.fresh(wait) { Ok(*m) } else { Err(m) })
+        .map_err(|m| match m.gone {
+            Some(e) => Failure::Piper(PiperError::Bus(e)),
+            None => Failure::Piper(PiperError::Silent {
+                bus: bus.clone(),
+                seconds: 1.0,
+            }),
+        })?;
+    print!("{}", m.describe(&bus));
+    Ok(Exit::Success)
+}

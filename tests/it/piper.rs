@@ -1,0 +1,299 @@
+//! The Piper driver against the firmware emulator: the main job end to end through
+//! `cylrun agent --driver piper --can emulator`, the faults (silent feedback, an error code, an
+//! arm away from the plan's start, cancel mid-motion), `cylrun piper status`, and a real
+//! SocketCAN bus where the kernel has one.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use cylrun::dispatch::{Driver, ExecutionStatus, PlatformInfo, free_loopback_port};
+use cylrun::mission::Mission;
+use cylrun::piper::{EmulatorConfig, Faults, PiperDriver, PiperSettings, spawn_emulator};
+
+use super::agents::{read_report, run_bounded, spawn_agent_at};
+use super::common::{assert_exit, at, cylrun, scratch, stdout};
+use super::dispatch::plan;
+
+fn tabletop() -> Mission {
+    cylrun::load_mission(&at("specs/minimal.yaml")).expect("mission")
+}
+
+/// The emulator's clock: five times faster than the real arm.
+const TIME_SCALE: f64 = 0.2;
+
+/// A driver on the emulator of the tabletop arm, started at `start`, with `faults`.
+fn driver(m: &Mission, start: &[f64], faults: Faults) -> PiperDriver {
+    let info = PlatformInfo::of(&m.platform, &m.robot.chain);
+    let (end, _thread) = spawn_emulator(EmulatorConfig {
+        lower: info.lower_rad.clone(),
+        upper: info.upper_rad.clone(),
+        velocity: info.velocity_rad_s.clone(),
+        start: start.to_vec(),
+        lag_s: 0.03,
+        time_scale: TIME_SCALE,
+        faults,
+    });
+    let (tx, rx) = end.split();
+    let settings = PiperSettings {
+        time_scale: TIME_SCALE,
+        ..PiperSettings::default()
+    };
+    PiperDriver::connect(info, "emulator", Box::new(tx), Box::new(rx), settings).expect("driver")
+}
+
+fn goal(m: &Mission) -> Vec<f64> {
+    let mut q = m.start.clone();
+    q[1] += 0.6;
+    q[2] -= 0.5;
+    q[4] += 0.3;
+    q
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_plan_streams_to_the_emulated_arm_and_ends_settled_at_its_goal() {
+    let m = tabletop();
+    let mut arm = driver(&m, &m.start, Faults::default());
+    let (to, mut published) = (goal(&m), 0);
+    let result = arm.execute(
+        &plan(&m, "p1", &m.start, &to, 1.0),
+        &mut |_| published += 1,
+        &|| false,
+    );
+    assert_eq!(
+        result.status,
+        ExecutionStatus::Succeeded,
+        "{:?}",
+        result.message
+    );
+    assert!(max_diff(&result.measured_final_rad, &to) <= 0.005);
+    assert!(published >= 40, "{published} joint states");
+    // Tracking error against the streamed targets: the servo's lag, bounded.
+    assert!(result.tracking.samples > 1000);
+    assert!(result.tracking.max_error_rad < 0.1, "{:?}", result.tracking);
+    assert!(arm.last_latency.is_some());
+}
+
+#[test]
+fn an_arm_away_from_the_plan_s_start_is_refused_and_nothing_moves() {
+    let m = tabletop();
+    let mut away = m.start.clone();
+    away[0] += 0.2;
+    let mut arm = driver(&m, &away, Faults::default());
+    let result = arm.execute(
+        &plan(&m, "p", &m.start, &goal(&m), 1.0),
+        &mut |_| {},
+        &|| false,
+    );
+    assert_eq!(result.status, ExecutionStatus::Failed);
+    let message = result.message.unwrap_or_default();
+    assert!(
+        message.contains("from the plan's first waypoint at joint1"),
+        "{message}"
+    );
+    assert!(message.ends_with("nothing moved"), "{message}");
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(max_diff(&arm.state(), &away) < 1e-4);
+}
+
+#[test]
+fn silent_feedback_stops_the_motion_and_says_so() {
+    let m = tabletop();
+    let faults = Faults {
+        silent_after_s: Some(0.3),
+        ..Faults::default()
+    };
+    let mut arm = driver(&m, &m.start, faults);
+    let result = arm.execute(
+        &plan(&m, "p", &m.start, &goal(&m), 1.5),
+        &mut |_| {},
+        &|| false,
+    );
+    assert_eq!(result.status, ExecutionStatus::Failed);
+    let message = result.message.unwrap_or_default();
+    assert!(message.contains("feedback silent"), "{message}");
+    assert!(message.contains("streaming stopped, holding"), "{message}");
+    let stopped = result.stopped_at_waypoint.expect("where it stopped");
+    assert!(stopped < 20, "stopped at {stopped}");
+}
+
+#[test]
+fn an_error_code_mid_motion_stops_it_decoded() {
+    let m = tabletop();
+    let faults = Faults {
+        error_after_s: Some(0.3),
+        ..Faults::default()
+    };
+    let mut arm = driver(&m, &m.start, faults);
+    let result = arm.execute(
+        &plan(&m, "p", &m.start, &goal(&m), 1.5),
+        &mut |_| {},
+        &|| false,
+    );
+    assert_eq!(result.status, ExecutionStatus::Failed);
+    let message = result.message.unwrap_or_default();
+    assert!(
+        message.contains("arm status `joint communication error`; joint 3 communication error"),
+        "{message}"
+    );
+    // The next plan is refused before anything is sent: the arm is still in error.
+    let now = arm.state();
+    let next = arm.execute(&plan(&m, "q", &now, &goal(&m), 1.0), &mut |_| {}, &|| false);
+    assert_eq!(next.status, ExecutionStatus::Failed);
+    assert!(next.message.unwrap_or_default().ends_with("nothing moved"));
+}
+
+#[test]
+fn cancel_mid_motion_holds_where_the_arm_is() {
+    let m = tabletop();
+    let mut arm = driver(&m, &m.start, Faults::default());
+    let cancel = AtomicBool::new(false);
+    let mut states = 0;
+    let result = arm.execute(
+        &plan(&m, "p", &m.start, &goal(&m), 2.0),
+        &mut |_| {
+            states += 1;
+            if states == 20 {
+                cancel.store(true, Ordering::SeqCst);
+            }
+        },
+        &|| cancel.load(Ordering::SeqCst),
+    );
+    assert_eq!(
+        result.status,
+        ExecutionStatus::Cancelled,
+        "{:?}",
+        result.message
+    );
+    let held = result.measured_final_rad.clone();
+    assert!(
+        max_diff(&held, &goal(&m)) > 0.1,
+        "it stopped short of the goal"
+    );
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(max_diff(&arm.state(), &held) < 0.02, "it holds");
+}
+
+#[test]
+fn both_astm_missions_verify_every_pipe_on_the_emulated_piper() {
+    for (platform, spec) in [
+        ("tabletop", "specs/astm_bottom.yaml"),
+        ("a2", "specs/astm_bottom_a2.yaml"),
+    ] {
+        let out = scratch(&format!("piper-{platform}"));
+        let log = out.join("can.log");
+        let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
+        let log_arg = log.display().to_string();
+        let _agent = spawn_agent_at(
+            &format!("robots/platforms/{platform}.yaml"),
+            &endpoint,
+            &[
+                "--driver",
+                "piper",
+                "--can",
+                "emulator",
+                "--can-log",
+                &log_arg,
+                "--realtime",
+                "0.2",
+                "--camera-scene",
+                spec,
+            ],
+        );
+        let listed = run_bounded(
+            &["agents", "--connect", &endpoint, "--json"],
+            Duration::from_secs(30),
+        );
+        assert!(
+            stdout(&listed).contains("\"driver\": \"piper (emulator)\""),
+            "{}",
+            stdout(&listed)
+        );
+        let dir = out.display().to_string();
+        let run = run_bounded(
+            &[spec, "--connect", &endpoint, "--out", &dir],
+            Duration::from_secs(300),
+        );
+        assert_exit(&run, 0);
+        let report = read_report(&out).expect("report");
+        assert_eq!(report.summary.succeeded, 5, "{platform}");
+        let frames = std::fs::read_to_string(&log).expect("the CAN log");
+        assert!(frames.lines().any(|l| l.ends_with(" 471#0702000000000000")));
+        assert!(frames.lines().filter(|l| l.contains(" 155#")).count() > 1000);
+    }
+}
+
+#[test]
+fn piper_status_prints_the_firmware_the_modes_and_the_joints() {
+    let out = cylrun(&[
+        "piper",
+        "status",
+        "--can",
+        "emulator",
+        "--platform",
+        "robots/platforms/tabletop.yaml",
+    ]);
+    assert_exit(&out, 0);
+    let text = stdout(&out);
+    for line in [
+        "firmware       S-V1.6-3",
+        "arm status     normal",
+        "errors         none",
+        "motors         1: off, 2: off",
+        "joints deg     0.000 0.000 0.000 0.000 0.000 0.000",
+    ] {
+        assert!(text.contains(line), "{line}\n{text}");
+    }
+    let missing = cylrun(&["piper", "status", "--can", "cylrun-no-such-can"]);
+    assert_exit(&missing, 3);
+}
+
+#[test]
+fn a_socketcan_bus_carries_the_same_frames_where_the_kernel_has_vcan() {
+    if !std::path::Path::new("/sys/class/net/vcan0").exists() {
+        eprintln!(
+            "skipped: no vcan0 here (`modprobe vcan && ip link add dev vcan0 type vcan && ip link set vcan0 up`)"
+        );
+        return;
+    }
+    let m = tabletop();
+    let info = PlatformInfo::of(&m.platform, &m.robot.chain);
+    let (etx, erx) = cylrun::piper::open_socketcan("vcan0").expect("vcan0");
+    let _emulator = cylrun::piper::spawn_emulator_on(
+        Box::new(etx),
+        Box::new(erx),
+        EmulatorConfig {
+            lower: info.lower_rad.clone(),
+            upper: info.upper_rad.clone(),
+            velocity: info.velocity_rad_s.clone(),
+            start: m.start.clone(),
+            lag_s: 0.03,
+            time_scale: 1.0,
+            faults: Faults::default(),
+        },
+    );
+    let (tx, rx) = cylrun::piper::open_socketcan("vcan0").expect("vcan0");
+    let mut arm = PiperDriver::connect(
+        info,
+        "vcan0",
+        Box::new(tx),
+        Box::new(rx),
+        PiperSettings::default(),
+    )
+    .expect("driver");
+    let to = goal(&m);
+    let result = arm.execute(&plan(&m, "v", &m.start, &to, 1.0), &mut |_| {}, &|| false);
+    assert_eq!(
+        result.status,
+        ExecutionStatus::Succeeded,
+        "{:?}",
+        result.message
+    );
+    assert!(max_diff(&result.measured_final_rad, &to) <= 0.005);
+}
