@@ -440,8 +440,8 @@ mod tests {
         assert_eq!(
             s.errors(),
             [
-                "joint 2 communication error",
-                "joint 1 beyond its angle limit"
+                "joint 1 beyond its angle limit",
+                "joint 2 communication error"
             ]
         );
         assert_eq!(s.frame(), status);
