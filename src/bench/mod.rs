@@ -13,6 +13,7 @@ pub mod fleet;
 mod generate;
 pub mod output;
 pub mod perception;
+pub mod piper;
 mod run;
 mod strategies;
 mod trial;

@@ -34,6 +34,8 @@ pub struct Cli {
 pub enum PiperCommand {
     /// Print the arm's firmware version, control mode, status, error flags, motors and joints.
     Status(driver::StatusArgs),
+    /// The driver against the firmware emulator: streaming rate, tracking error, latency.
+    Bench(driver::BenchArgs),
 }
 
 /// Subcommands.

@@ -56,6 +56,7 @@ fn command(cli: Cli) -> Result<Exit, Failure> {
         (Some(Command::Agent(args)), _) => agent::run(&args),
         (Some(Command::Agents(args)), _) => agents::run(&args),
         (Some(Command::Piper(PiperCommand::Status(args))), _) => driver::status(&args),
+        (Some(Command::Piper(PiperCommand::Bench(args))), _) => driver::bench(&args),
         (Some(Command::BenchFleet(args)), _) => bench_fleet::run(&args),
         (Some(Command::Perceive(args)), _) => perceive::run(&args),
         (

@@ -10,8 +10,8 @@ use super::{Exit, Failure};
 use crate::dispatch::{Driver, PlatformInfo};
 use crate::mission::load_platform;
 use crate::piper::{
-    ArmLink, CanLog, CanRx, CanTx, EmulatorConfig, Faults, Logged, PiperDriver, PiperError,
-    PiperSettings, open_socketcan, spawn_emulator,
+    ArmLink, CanLog, CanRx, CanTx, EmulatorConfig, Logged, PiperDriver, PiperError, PiperSettings,
+    open_socketcan, spawn_emulator,
 };
 use crate::sim::SimCamera;
 
@@ -71,19 +71,6 @@ fn open_bus(args: &CanArgs, emulator: Option<EmulatorConfig>) -> Result<Bus, Fai
     Ok((name.to_owned(), tx, Box::new(Logged { inner: rx, log })))
 }
 
-/// The emulator of a platform's arm, at `start`, its clock at `time_scale`.
-fn emulated(info: &PlatformInfo, start: &[f64], time_scale: f64) -> EmulatorConfig {
-    EmulatorConfig {
-        lower: info.lower_rad.clone(),
-        upper: info.upper_rad.clone(),
-        velocity: info.velocity_rad_s.clone(),
-        start: start.to_vec(),
-        lag_s: 0.03,
-        time_scale,
-        faults: Faults::default(),
-    }
-}
-
 /// The Piper driver on the bus `args` names (the emulator's clock at `realtime`, at least
 /// 0.05), with a simulated camera when there is one.
 ///
@@ -98,7 +85,7 @@ pub fn piper_driver(
 ) -> Result<Box<dyn Driver>, Failure> {
     let emulator = args.can.as_deref() == Some("emulator");
     let time_scale = if emulator { realtime.max(0.05) } else { 1.0 };
-    let config = emulator.then(|| emulated(&info, start, time_scale));
+    let config = emulator.then(|| EmulatorConfig::of(&info, start, time_scale));
     let (bus, tx, rx) = open_bus(args, config)?;
     let settings = PiperSettings {
         time_scale,
@@ -132,7 +119,7 @@ pub fn status(args: &StatusArgs) -> Result<Exit, Failure> {
                 .start
                 .clone()
                 .unwrap_or_else(|| vec![0.0; info.joint_names.len()]);
-            Some(emulated(&info, &start, 1.0))
+            Some(EmulatorConfig::of(&info, &start, 1.0))
         }
         _ => None,
     };
@@ -154,5 +141,57 @@ pub fn status(args: &StatusArgs) -> Result<Exit, Failure> {
             }),
         })?;
     print!("{}", m.describe(&bus));
+    Ok(Exit::Success)
+}
+
+/// Arguments of `cylrun piper bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// The platform whose arm is emulated.
+    #[arg(long, default_value = "robots/platforms/tabletop.yaml")]
+    pub platform: PathBuf,
+    /// Plans to execute (1.5 s moves, back and forth).
+    #[arg(long, default_value_t = 20)]
+    pub plans: usize,
+    /// The emulator's clock: wall seconds per arm second (1 is the real arm's pace).
+    #[arg(long, default_value_t = 1.0)]
+    pub realtime: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `cylrun piper bench`.
+pub fn bench(args: &BenchArgs) -> Result<Exit, Failure> {
+    if args.plans == 0 || !(args.realtime >= 0.05 && args.realtime.is_finite()) {
+        return Err(Failure::Input(
+            "--plans must be at least 1 and --realtime at least 0.05".to_owned(),
+        ));
+    }
+    let (platform, robot) = load_platform(&args.platform).map_err(Failure::spec)?;
+    let info = PlatformInfo::of(&platform, &robot.model.chain);
+    let start = robot
+        .start
+        .clone()
+        .ok_or_else(|| Failure::Input("the platform has no start posture".to_owned()))?;
+    let b = crate::bench::piper::run_piper_bench(&info, &start, args.plans, args.realtime)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&b).unwrap_or_default());
+    } else {
+        println!(
+            "plans {}/{} settled · streaming {:.1} Hz · tracking max {:.2} mrad, rms {:.2} mrad · \
+             final error max {:.2} mrad · latency execute → first frame median {:.3} ms, max {:.3} ms \
+             (emulator clock ×{})",
+            b.succeeded,
+            b.plans,
+            b.rate_hz,
+            b.tracking_max_rad * 1e3,
+            b.tracking_rms_rad * 1e3,
+            b.final_error_max_rad * 1e3,
+            b.latency_median_ms,
+            b.latency_max_ms,
+            b.time_scale
+        );
+    }
     Ok(Exit::Success)
 }

@@ -105,6 +105,8 @@ pub struct PiperDriver {
     camera: Option<SimCamera>,
     /// Wall time from entering `execute` to the first joint target on the bus, of the last plan.
     pub last_latency: Option<Duration>,
+    /// Joint-target cycles streamed and the arm seconds they took, of the last plan.
+    pub last_stream: Option<(u64, f64)>,
 }
 
 impl PiperDriver {
@@ -143,6 +145,7 @@ impl PiperDriver {
             settings,
             camera: None,
             last_latency: None,
+            last_stream: None,
         })
     }
 
@@ -350,6 +353,8 @@ impl PiperDriver {
                 };
             }
             if t >= total {
+                let arm_s = began.elapsed().as_secs_f64() / self.settings.time_scale;
+                self.last_stream = Some((cycle + 1, arm_s));
                 return Ended {
                     status: ExecutionStatus::Succeeded,
                     message: None,

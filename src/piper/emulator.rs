@@ -11,6 +11,7 @@ use super::bus::{CanRx, CanTx, MemoryEnd, memory_bus};
 use super::frames::{
     ArmStatus, Command, Feedback, Frame, MOTOR_ENABLED, decode_command, millidegrees, radians,
 };
+use crate::dispatch::PlatformInfo;
 
 /// The firmware version the emulator reports.
 pub const EMULATED_FIRMWARE: &[u8; 8] = b"S-V1.6-3";
@@ -41,6 +42,21 @@ pub struct EmulatorConfig {
     pub time_scale: f64,
     /// Injected faults.
     pub faults: Faults,
+}
+
+impl EmulatorConfig {
+    /// The arm of a platform, powered on at `start`, its clock at `time_scale`, no faults.
+    pub fn of(info: &PlatformInfo, start: &[f64], time_scale: f64) -> Self {
+        Self {
+            lower: info.lower_rad.clone(),
+            upper: info.upper_rad.clone(),
+            velocity: info.velocity_rad_s.clone(),
+            start: start.to_vec(),
+            lag_s: 0.03,
+            time_scale,
+            faults: Faults::default(),
+        }
+    }
 }
 
 /// The feedback period, s (200 Hz).

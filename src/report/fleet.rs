@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::summary::summary_table;
 use super::svg::escape;
 use super::types::{Outcome, REPORT_SCHEMA_VERSION, Report, SpecRef, Summary};
-use super::write::{WriteError, write_atomic, write_report};
+use super::write::{WriteError, json_bytes, write_atomic, write_report};
 
 /// The report of a mission that spans platforms.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -129,11 +129,7 @@ pub fn fleet_summary_table(report: &FleetReport) -> String {
 /// The first file that could not be written.
 pub fn write_fleet_report(dir: &Path, report: &FleetReport) -> Result<(), WriteError> {
     let json_path = dir.join("report.json");
-    let mut json = serde_json::to_vec_pretty(report).map_err(|e| WriteError {
-        path: json_path.clone(),
-        source: std::io::Error::other(e),
-    })?;
-    json.push(b'\n');
+    let json = json_bytes(&json_path, report)?;
     for (path, bytes) in [
         (json_path, json),
         (dir.join("report.html"), fleet_page(report).into_bytes()),

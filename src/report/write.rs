@@ -37,17 +37,29 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
+/// `value` as pretty JSON with a final newline, for the file at `path`.
+///
+/// # Errors
+/// A [`WriteError`] for `path` when the value cannot be serialized.
+pub(super) fn json_bytes(
+    path: &Path,
+    value: &impl serde::Serialize,
+) -> Result<Vec<u8>, WriteError> {
+    let mut json = serde_json::to_vec_pretty(value).map_err(|e| WriteError {
+        path: path.to_owned(),
+        source: std::io::Error::other(e),
+    })?;
+    json.push(b'\n');
+    Ok(json)
+}
+
 /// Writes `report.json` and `report.html` into `dir`.
 ///
 /// # Errors
 /// The first file that could not be written.
 pub fn write_report(dir: &Path, report: &Report) -> Result<(), WriteError> {
     let json_path = dir.join("report.json");
-    let mut json = serde_json::to_vec_pretty(report).map_err(|e| WriteError {
-        path: json_path.clone(),
-        source: std::io::Error::other(e),
-    })?;
-    json.push(b'\n');
+    let json = json_bytes(&json_path, report)?;
     let html_path = dir.join("report.html");
     for (path, bytes) in [
         (json_path, json),

@@ -4,11 +4,12 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use cylrun::dispatch::{free_loopback_port, open_router};
+use cylrun::dispatch::free_loopback_port;
 use cylrun::report::{FleetReport, Outcome, Report};
 
 use super::agents::{read_report, run_bounded, spawn_agent_at, spawn_agent_with};
 use super::common::{assert_exit, cylrun, scratch, stderr};
+use super::router::router;
 
 fn read_fleet_report(dir: &Path) -> FleetReport {
     let text = std::fs::read_to_string(dir.join("report.json")).expect("report.json");
@@ -21,8 +22,7 @@ fn outcomes(report: &Report) -> Vec<Outcome> {
 
 #[test]
 fn the_shipped_two_platform_mission_runs_both_at_once_through_a_router_with_a_section_each() {
-    let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
-    let _router = open_router(&endpoint).expect("router");
+    let (_router, endpoint) = router();
     let agent = |platform: &str| {
         spawn_agent_with(
             &[

@@ -25,13 +25,8 @@ const TIME_SCALE: f64 = 0.2;
 fn driver(m: &Mission, start: &[f64], faults: Faults) -> PiperDriver {
     let info = PlatformInfo::of(&m.platform, &m.robot.chain);
     let (end, _thread) = spawn_emulator(EmulatorConfig {
-        lower: info.lower_rad.clone(),
-        upper: info.upper_rad.clone(),
-        velocity: info.velocity_rad_s.clone(),
-        start: start.to_vec(),
-        lag_s: 0.03,
-        time_scale: TIME_SCALE,
         faults,
+        ..EmulatorConfig::of(&info, start, TIME_SCALE)
     });
     let (tx, rx) = end.split();
     let settings = PiperSettings {
@@ -102,6 +97,17 @@ fn an_arm_away_from_the_plan_s_start_is_refused_and_nothing_moves() {
     assert!(max_diff(&arm.state(), &away) < 1e-4);
 }
 
+/// A 1.5 s plan on an arm with `faults`: the driver, the failure's message and where it stopped.
+fn fails_mid_motion(m: &Mission, faults: Faults) -> (PiperDriver, String, Option<usize>) {
+    let mut arm = driver(m, &m.start, faults);
+    let result = arm.execute(&plan(m, "p", &m.start, &goal(m), 1.5), &mut |_| {}, &|| {
+        false
+    });
+    assert_eq!(result.status, ExecutionStatus::Failed);
+    let message = result.message.unwrap_or_default();
+    (arm, message, result.stopped_at_waypoint)
+}
+
 #[test]
 fn silent_feedback_stops_the_motion_and_says_so() {
     let m = tabletop();
@@ -109,17 +115,10 @@ fn silent_feedback_stops_the_motion_and_says_so() {
         silent_after_s: Some(0.3),
         ..Faults::default()
     };
-    let mut arm = driver(&m, &m.start, faults);
-    let result = arm.execute(
-        &plan(&m, "p", &m.start, &goal(&m), 1.5),
-        &mut |_| {},
-        &|| false,
-    );
-    assert_eq!(result.status, ExecutionStatus::Failed);
-    let message = result.message.unwrap_or_default();
+    let (_arm, message, stopped) = fails_mid_motion(&m, faults);
     assert!(message.contains("feedback silent"), "{message}");
     assert!(message.contains("streaming stopped, holding"), "{message}");
-    let stopped = result.stopped_at_waypoint.expect("where it stopped");
+    let stopped = stopped.expect("where it stopped");
     assert!(stopped < 20, "stopped at {stopped}");
 }
 
@@ -130,14 +129,7 @@ fn an_error_code_mid_motion_stops_it_decoded() {
         error_after_s: Some(0.3),
         ..Faults::default()
     };
-    let mut arm = driver(&m, &m.start, faults);
-    let result = arm.execute(
-        &plan(&m, "p", &m.start, &goal(&m), 1.5),
-        &mut |_| {},
-        &|| false,
-    );
-    assert_eq!(result.status, ExecutionStatus::Failed);
-    let message = result.message.unwrap_or_default();
+    let (mut arm, message, _) = fails_mid_motion(&m, faults);
     assert!(
         message.contains("arm status `joint communication error`; joint 3 communication error"),
         "{message}"
@@ -268,15 +260,7 @@ fn a_socketcan_bus_carries_the_same_frames_where_the_kernel_has_vcan() {
     let _emulator = cylrun::piper::spawn_emulator_on(
         Box::new(etx),
         Box::new(erx),
-        EmulatorConfig {
-            lower: info.lower_rad.clone(),
-            upper: info.upper_rad.clone(),
-            velocity: info.velocity_rad_s.clone(),
-            start: m.start.clone(),
-            lag_s: 0.03,
-            time_scale: 1.0,
-            faults: Faults::default(),
-        },
+        EmulatorConfig::of(&info, &m.start, 1.0),
     );
     let (tx, rx) = cylrun::piper::open_socketcan("vcan0").expect("vcan0");
     let mut arm = PiperDriver::connect(

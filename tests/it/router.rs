@@ -10,7 +10,7 @@ use super::agents::{read_report, run_bounded, spawn_agent_with};
 use super::common::{assert_exit, scratch};
 
 /// A Zenoh router on a free loopback port, and its endpoint.
-fn router() -> (zenoh::Session, String) {
+pub(super) fn router() -> (zenoh::Session, String) {
     let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
     (open_router(&endpoint).expect("router"), endpoint)
 }
