@@ -10,6 +10,7 @@ use super::driver::{CanArgs, DriverKind, piper_driver};
 use super::{Exit, Failure};
 use crate::dispatch::{AgentCore, AgentServer, Driver, Endpoints, PlatformInfo, open};
 use crate::mission::load_platform;
+use crate::platform::DriverChoice;
 use crate::settings::ExecutionSettings;
 use crate::sim::SimulatedArm;
 
@@ -52,10 +53,10 @@ pub struct AgentArgs {
     /// 16 MiB).
     #[arg(long)]
     pub max_payload_bytes: Option<usize>,
-    /// What moves the arm: `simulated` (default), or `piper`: the AgileX Piper over CAN
-    /// (`--can`).
-    #[arg(long, value_enum, default_value_t = DriverKind::Simulated)]
-    pub driver: DriverKind,
+    /// What moves the arm: `simulated`, or `piper`: the AgileX Piper over CAN (`--can`)
+    /// (default: the platform file's `driver` section, else `simulated`).
+    #[arg(long, value_enum)]
+    pub driver: Option<DriverKind>,
     /// The Piper's bus.
     #[command(flatten)]
     pub can: CanArgs,
@@ -132,8 +133,23 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
         };
         camera = Some(crate::sim::SimCamera::for_mission(m));
     }
-    let driver: Box<dyn Driver> = match args.driver {
-        DriverKind::Piper => piper_driver(&args.can, info, &start, args.realtime, camera)?,
+    let file_can = match &platform.driver {
+        DriverChoice::Piper { can } => Some(can.clone()),
+        DriverChoice::Simulated => None,
+    };
+    let kind = args.driver.unwrap_or(if file_can.is_some() {
+        DriverKind::Piper
+    } else {
+        DriverKind::Simulated
+    });
+    let driver: Box<dyn Driver> = match kind {
+        DriverKind::Piper => {
+            let can = CanArgs {
+                can: args.can.can.clone().or(file_can),
+                can_log: args.can.can_log.clone(),
+            };
+            piper_driver(&can, info, &start, args.realtime, camera)?
+        }
         DriverKind::Simulated => {
             let arm = SimulatedArm::new(info, start, model);
             Box::new(match camera {

@@ -23,7 +23,7 @@ pub use mission::{
     AcuitySpec, CaptureSourceSpec, CavitySpec, FrameKind, GazeSpec, MissionSpec, ObservationSpec,
     PerceptionSourceSpec, PlatformRef, PoseSourceSpec, SourceSpec, StandoffSpec, TargetSpec,
 };
-pub use platform::{AgentLimitsSpec, LimitsSpec, PlatformSpec};
+pub use platform::{AgentLimitsSpec, DriverSpec, LimitsSpec, PlatformSpec};
 pub use schema::{
     CompiledSchema, SchemaError, load_mission_spec, load_platform_spec, mission_schema,
     platform_schema, schema_of,

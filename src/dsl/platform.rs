@@ -29,6 +29,23 @@ pub struct PlatformSpec {
     /// What the platform's agent accepts; `cylrun agent` flags override each bound.
     #[serde(default)]
     pub agent: AgentLimitsSpec,
+    /// What moves the arm when `cylrun agent` serves this platform (default: the simulated
+    /// arm); the `--driver` and `--can` flags override it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driver: Option<DriverSpec>,
+}
+
+/// The driver behind the platform's agent.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DriverSpec {
+    /// cylrun's simulated arm.
+    Simulated,
+    /// The AgileX Piper over CAN.
+    Piper {
+        /// The SocketCAN interface (`can0`), or `emulator`.
+        can: String,
+    },
 }
 
 /// The bounds the agent puts on plans and requests; each defaults as documented.

@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use super::checks::Checker;
 use super::robot::{CompiledRobot, Layer, compile_robot, relative_to};
 use crate::dsl::{
-    AgentLimitsSpec, ErrorKind, GeometrySpec, Loaded, ObstacleSpec, PlatformSpec, RobotSpec,
-    SourceFile, SpecError, load_platform_spec,
+    AgentLimitsSpec, DriverSpec, ErrorKind, GeometrySpec, Loaded, ObstacleSpec, PlatformSpec,
+    RobotSpec, SourceFile, SpecError, load_platform_spec,
 };
-use crate::platform::{AgentLimits, Geometry, MotionLimits, Obstacle, Platform};
+use crate::platform::{AgentLimits, DriverChoice, Geometry, MotionLimits, Obstacle, Platform};
 use crate::robot::Iso;
 
 /// Default joint acceleration limit when a platform gives none, rad/s².
@@ -161,6 +161,20 @@ pub fn compile_platform(
         );
     }
     let agent = agent_limits(&mut check, &format!("{pointer}/agent"), &spec.agent);
+    let driver = match &spec.driver {
+        None | Some(DriverSpec::Simulated) => DriverChoice::Simulated,
+        Some(DriverSpec::Piper { can }) => {
+            if can.trim().is_empty() {
+                check.error(
+                    ErrorKind::OutOfRange,
+                    &format!("{pointer}/driver/can"),
+                    "the Piper's bus has no name",
+                    "a SocketCAN interface (`can0`) or `emulator`",
+                );
+            }
+            DriverChoice::Piper { can: can.clone() }
+        }
+    };
     (
         Platform {
             name: spec.name.clone(),
@@ -173,6 +187,7 @@ pub fn compile_platform(
                 scaling,
             },
             agent,
+            driver,
         },
         robot,
     )

@@ -4,5 +4,5 @@
 mod model;
 mod scene;
 
-pub use model::{AgentLimits, MotionLimits, Platform};
+pub use model::{AgentLimits, DriverChoice, MotionLimits, Platform};
 pub use scene::{Geometry, Obstacle};

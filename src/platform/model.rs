@@ -19,6 +19,21 @@ pub struct Platform {
     pub limits: MotionLimits,
     /// What the platform's agent accepts (the platform file's `agent` section).
     pub agent: AgentLimits,
+    /// What moves the arm behind the platform's agent (the platform file's `driver` section).
+    pub driver: DriverChoice,
+}
+
+/// What moves the arm behind a platform's agent.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum DriverChoice {
+    /// cylrun's simulated arm.
+    #[default]
+    Simulated,
+    /// The AgileX Piper over CAN.
+    Piper {
+        /// The SocketCAN interface, or `emulator`.
+        can: String,
+    },
 }
 
 /// Per-joint velocity and acceleration limits of the platform. Agents refuse plans beyond them;

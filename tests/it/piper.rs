@@ -281,3 +281,35 @@ fn a_socketcan_bus_carries_the_same_frames_where_the_kernel_has_vcan() {
     );
     assert!(max_diff(&result.measured_final_rad, &to) <= 0.005);
 }
+
+#[test]
+fn the_platform_file_chooses_the_driver_and_the_command_line_overrides_it() {
+    let listed_driver = |extra: &[&str]| {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
+        let _agent = spawn_agent_at(
+            "tests/fixtures/platforms/piper_emulator.yaml",
+            &endpoint,
+            &[&["--realtime", "0.2"], extra].concat(),
+        );
+        let listed = run_bounded(
+            &["agents", "--connect", &endpoint, "--json"],
+            Duration::from_secs(30),
+        );
+        let agents: serde_json::Value = serde_json::from_slice(&listed.stdout).expect("json");
+        agents[0]["info"]["driver"]
+            .as_str()
+            .unwrap_or_default()
+            .to_owned()
+    };
+    assert_eq!(listed_driver(&[]), "piper (emulator)");
+    assert_eq!(listed_driver(&["--driver", "simulated"]), "simulated");
+    // `--can` overrides the file's bus: no such interface here, so the agent does not start.
+    let out = cylrun(&[
+        "agent",
+        "--platform",
+        "tests/fixtures/platforms/piper_emulator.yaml",
+        "--can",
+        "cylrun-no-such-can",
+    ]);
+    assert_exit(&out, 3);
+}
