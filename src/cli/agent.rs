@@ -146,7 +146,7 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
         DriverKind::Piper => {
             let can = CanArgs {
                 can: args.can.can.clone().or(file_can),
-                can_log: args.can.can_log.clone(),
+                ..args.can.clone()
             };
             piper_driver(&can, info, &start, args.realtime, camera)?
         }

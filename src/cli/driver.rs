@@ -10,8 +10,8 @@ use super::{Exit, Failure};
 use crate::dispatch::{Driver, PlatformInfo};
 use crate::mission::load_platform;
 use crate::piper::{
-    ArmLink, CanLog, CanRx, CanTx, EmulatorConfig, Logged, PiperDriver, PiperError, PiperSettings,
-    open_socketcan, spawn_emulator,
+    ArmLink, CanLog, CanRx, CanTx, EmulatorConfig, Faults, Logged, PiperDriver, PiperError,
+    PiperSettings, open_socketcan, spawn_emulator,
 };
 use crate::sim::SimCamera;
 
@@ -25,7 +25,7 @@ pub enum DriverKind {
 }
 
 /// The CAN flags of `cylrun agent` and `cylrun piper status`.
-#[derive(Debug, Args)]
+#[derive(Clone, Debug, Args)]
 pub struct CanArgs {
     /// The SocketCAN interface of the Piper (`can0`), or `emulator`: a model of the Piper's
     /// firmware in this process.
@@ -34,6 +34,44 @@ pub struct CanArgs {
     /// Write every CAN frame sent and received to this file, in `candump -L` format.
     #[arg(long)]
     pub can_log: Option<PathBuf>,
+    /// For tests: a fault of the emulator, `silent-after=S` (feedback stops) or
+    /// `error-after=S` (a joint reports a communication error), S arm seconds after the first
+    /// joint target of motion `from-motion=N` (default the first).
+    #[arg(long, hide = true, value_parser = fault)]
+    pub emulator_fault: Vec<(String, f64)>,
+}
+
+/// An `--emulator-fault` that is not `silent-after=S` or `error-after=S`.
+#[derive(Debug, thiserror::Error)]
+#[error("`{0}`: give silent-after=SECONDS, error-after=SECONDS or from-motion=N (≥ 0)")]
+struct BadFault(String);
+
+fn fault(text: &str) -> Result<(String, f64), BadFault> {
+    let bad = || BadFault(text.to_owned());
+    let (kind, seconds) = text.split_once('=').ok_or_else(bad)?;
+    let seconds: f64 = seconds.parse().map_err(|_| bad())?;
+    let known = ["silent-after", "error-after", "from-motion"].contains(&kind);
+    if known && seconds.is_finite() && seconds >= 0.0 {
+        Ok((kind.to_owned(), seconds))
+    } else {
+        Err(bad())
+    }
+}
+
+impl CanArgs {
+    fn faults(&self) -> Faults {
+        let at = |kind: &str| {
+            self.emulator_fault
+                .iter()
+                .find(|(k, _)| k == kind)
+                .map(|(_, s)| *s)
+        };
+        Faults {
+            silent_after_s: at("silent-after"),
+            error_after_s: at("error-after"),
+            from_motion: at("from-motion").map_or(0, |n| n as usize),
+        }
+    }
 }
 
 /// A bus: its name and both halves.
@@ -85,7 +123,10 @@ pub fn piper_driver(
 ) -> Result<Box<dyn Driver>, Failure> {
     let emulator = args.can.as_deref() == Some("emulator");
     let time_scale = if emulator { realtime.max(0.05) } else { 1.0 };
-    let config = emulator.then(|| EmulatorConfig::of(&info, start, time_scale));
+    let config = emulator.then(|| EmulatorConfig {
+        faults: args.faults(),
+        ..EmulatorConfig::of(&info, start, time_scale)
+    });
     let (bus, tx, rx) = open_bus(args, config)?;
     let settings = PiperSettings {
         time_scale,

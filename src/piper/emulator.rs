@@ -16,13 +16,17 @@ use crate::dispatch::PlatformInfo;
 /// The firmware version the emulator reports.
 pub const EMULATED_FIRMWARE: &[u8; 8] = b"S-V1.6-3";
 
-/// What to break, for tests.
+/// What to break, for tests. The clocks start at the first joint target of motion number
+/// `from_motion` (motions are counted by the enable commands that start them; 0 and 1 both
+/// mean the first).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Faults {
-    /// Feedback stops this long (emulated time, s) after the first joint target.
+    /// Feedback stops this long (emulated time, s) after the clocks start.
     pub silent_after_s: Option<f64>,
-    /// The status reports `joint 3 communication error` this long after the first target.
+    /// The status reports `joint 3 communication error` this long after the clocks start.
     pub error_after_s: Option<f64>,
+    /// The motion whose first joint target starts the clocks.
+    pub from_motion: usize,
 }
 
 /// The emulated arm.
@@ -70,6 +74,7 @@ struct Firmware {
     can_mode: bool,
     status: ArmStatus,
     moving_since: Option<f64>,
+    motions: usize,
     firmware_asked: bool,
 }
 
@@ -87,6 +92,7 @@ impl Firmware {
                 self.status.mode_feed = 1;
             }
             Command::Enable { motor, on } => {
+                self.motions += usize::from(on);
                 for (m, e) in self.enabled.iter_mut().enumerate() {
                     if motor == 7 || usize::from(motor) == m + 1 {
                         *e = on;
@@ -96,7 +102,9 @@ impl Firmware {
             Command::QueryFirmware => self.firmware_asked = true,
             Command::JointTargets(t) => {
                 let Some(k) = pair else { return };
-                self.moving_since.get_or_insert(now);
+                if self.motions >= self.config.faults.from_motion {
+                    self.moving_since.get_or_insert(now);
+                }
                 for j in [2 * k, 2 * k + 1] {
                     let q = radians(t[j]);
                     if q < self.config.lower[j] - 1e-4 || q > self.config.upper[j] + 1e-4 {
@@ -193,6 +201,7 @@ fn run(mut tx: Box<dyn CanTx>, mut rx: Box<dyn CanRx>, config: EmulatorConfig) {
         can_mode: false,
         status: ArmStatus::default(),
         moving_since: None,
+        motions: 0,
         firmware_asked: false,
         config,
     };

@@ -9,6 +9,7 @@ use std::time::Duration;
 use cylrun::dispatch::{Driver, ExecutionStatus, PlatformInfo, free_loopback_port};
 use cylrun::mission::Mission;
 use cylrun::piper::{EmulatorConfig, Faults, PiperDriver, PiperSettings, spawn_emulator};
+use cylrun::report::Outcome;
 
 use super::agents::{read_report, run_bounded, spawn_agent_at};
 use super::common::{assert_exit, at, cylrun, scratch, stdout};
@@ -312,4 +313,59 @@ fn the_platform_file_chooses_the_driver_and_the_command_line_overrides_it() {
         "cylrun-no-such-can",
     ]);
     assert_exit(&out, 3);
+}
+
+#[test]
+fn an_arm_fault_mid_mission_fails_the_targets_from_then_on_and_keeps_the_others() {
+    let out = scratch("piper-fault");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_loopback_port().expect("port"));
+    // A joint reports a communication error 0.3 arm seconds into the mission's fourth motion (the
+    // move to the capture posture is the first): the targets before it verify.
+    let _agent = spawn_agent_at(
+        "robots/platforms/tabletop.yaml",
+        &endpoint,
+        &[
+            "--driver",
+            "piper",
+            "--can",
+            "emulator",
+            "--emulator-fault",
+            "error-after=0.3",
+            "--emulator-fault",
+            "from-motion=4",
+            "--realtime",
+            "0.2",
+            "--camera-scene",
+            "specs/astm_bottom.yaml",
+        ],
+    );
+    let dir = out.display().to_string();
+    let run = run_bounded(
+        &[
+            "specs/astm_bottom.yaml",
+            "--connect",
+            &endpoint,
+            "--out",
+            &dir,
+        ],
+        Duration::from_secs(300),
+    );
+    assert_exit(&run, 1);
+    let report = read_report(&out).expect("report");
+    assert!(report.complete);
+    assert_eq!(report.targets.len(), 5);
+    let outcomes: Vec<Outcome> = report.targets.iter().map(|t| t.outcome).collect();
+    let first_failure = outcomes
+        .iter()
+        .position(|o| *o != Outcome::Success)
+        .expect("a target after the fault fails");
+    assert!(
+        first_failure >= 1,
+        "{outcomes:?}: the fault came before any target"
+    );
+    for t in &report.targets[first_failure..] {
+        assert_eq!(t.outcome, Outcome::ExecutionFailed, "{}", t.id);
+        let reason = t.reason.as_deref().unwrap_or_default();
+        assert!(reason.contains("joint 3 communication error"), "{reason}");
+    }
 }
