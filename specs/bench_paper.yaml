@@ -38,5 +38,5 @@ bench:
   view_samples: 24
   ik_restarts: 80                # the only limit: no wall clock (≈ what 5 ms bought here)
   ik_tolerance: 1.0e-5
-  oracle_seeds: 512
+  oracle_seeds: 2048             # the collision-aware oracle: seeds over the whole joint range
   cylrun_global_seeds: 8

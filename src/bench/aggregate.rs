@@ -172,6 +172,8 @@ mod tests {
             axial_distance_m: None,
             achieved_joints_rad: None,
             target_base: None,
+            violated: Vec::new(),
+            escalated: false,
             viewpoint_s: total_s / 2.0,
             plan_s: 0.0,
             execute_s: 0.0,

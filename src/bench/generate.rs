@@ -40,34 +40,59 @@ impl Configuration {
     }
 }
 
-/// Generates the configurations of `spec` seen from the camera pose `camera` at q0.
-pub fn generate(spec: &BenchSettings, camera: &Iso, intrinsics: &Intrinsics) -> Vec<Configuration> {
+/// Generated configurations and how many draws were rejected as physically invalid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Generated {
+    /// The configurations, `c000` on.
+    pub configurations: Vec<Configuration>,
+    /// Draws rejected by the validity test (a tube through the table, …).
+    pub rejected: usize,
+}
+
+/// Generates the configurations of `spec` seen from the camera pose `camera` at q0, drawing
+/// again whenever `valid` rejects a draw (issue #14: no tube through the table). Gives up after
+/// 100 draws per configuration, returning fewer.
+pub fn generate(
+    spec: &BenchSettings,
+    camera: &Iso,
+    intrinsics: &Intrinsics,
+    valid: &mut dyn FnMut(&Configuration) -> bool,
+) -> Generated {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(spec.seed);
     let (w, h) = (f64::from(intrinsics.width), f64::from(intrinsics.height));
     let f = spec.image_fraction;
-    (0..spec.configurations)
-        .map(|k| {
-            let u = intrinsics.cx + rng.random_range(-0.5..=0.5) * f * w;
-            let v = intrinsics.cy + rng.random_range(-0.5..=0.5) * f * h;
-            let depth = rng.random_range(spec.depth_min..=spec.depth_max);
-            let tilt = rng.random_range(0.0..=spec.tilt_max);
-            let azimuth = rng.random_range(0.0..std::f64::consts::TAU);
-            let ray = intrinsics.ray(u, v);
-            let direction = ray.normalize();
-            let (e1, e2) = orthonormal_pair(&direction);
-            let axis =
-                direction * tilt.cos() + (e1 * azimuth.cos() + e2 * azimuth.sin()) * tilt.sin();
-            let opening = camera.transform_point(&Point3::from(ray * depth)).coords;
-            let axis = camera.rotation * axis;
-            Configuration {
-                id: format!("c{k:03}"),
-                opening_m: opening.into(),
-                axis: axis.into(),
-                depth_m: Some(depth),
-                tilt_rad: Some(tilt),
-            }
-        })
-        .collect()
+    let wanted = spec.configurations as usize;
+    let mut configurations = Vec::with_capacity(wanted);
+    let mut rejected = 0;
+    while configurations.len() < wanted && rejected < 100 * wanted.max(1) {
+        let u = intrinsics.cx + rng.random_range(-0.5..=0.5) * f * w;
+        let v = intrinsics.cy + rng.random_range(-0.5..=0.5) * f * h;
+        let depth = rng.random_range(spec.depth_min..=spec.depth_max);
+        let tilt = rng.random_range(0.0..=spec.tilt_max);
+        let azimuth = rng.random_range(0.0..std::f64::consts::TAU);
+        let ray = intrinsics.ray(u, v);
+        let direction = ray.normalize();
+        let (e1, e2) = orthonormal_pair(&direction);
+        let axis = direction * tilt.cos() + (e1 * azimuth.cos() + e2 * azimuth.sin()) * tilt.sin();
+        let opening = camera.transform_point(&Point3::from(ray * depth)).coords;
+        let axis = camera.rotation * axis;
+        let config = Configuration {
+            id: format!("c{:03}", configurations.len()),
+            opening_m: opening.into(),
+            axis: axis.into(),
+            depth_m: Some(depth),
+            tilt_rad: Some(tilt),
+        };
+        if valid(&config) {
+            configurations.push(config);
+        } else {
+            rejected += 1;
+        }
+    }
+    Generated {
+        configurations,
+        rejected,
+    }
 }
 
 /// A targets file: `{"q0": [...], "targets": [{"id", "opening_m", "axis", "frame"}]}` (JSON or
@@ -94,6 +119,24 @@ pub struct FileTarget {
     /// `base` (default) or `world`.
     #[serde(default = "base_frame")]
     pub frame: String,
+}
+
+impl TargetsFile {
+    /// The targets file of configurations in the base frame, from q0: replays a run.
+    pub fn of(q0: &[f64], configurations: &[Configuration]) -> Self {
+        Self {
+            q0: q0.to_vec(),
+            targets: configurations
+                .iter()
+                .map(|c| FileTarget {
+                    id: c.id.clone(),
+                    opening_m: c.opening_m,
+                    axis: c.axis,
+                    frame: base_frame(),
+                })
+                .collect(),
+        }
+    }
 }
 
 fn base_frame() -> String {

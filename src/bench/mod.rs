@@ -1,13 +1,14 @@
 //! `cylrun bench`: the paper's Table I — viewpoint strategies compared on the same target
 //! configurations, start state, planner, executor and verification (§IV-B), with what the
 //! paper left out: executed counts, stage-wise failures, runtimes, success by depth and tilt,
-//! and a feasibility oracle.
+//! and a collision-aware oracle.
 //!
 //! Input: a mission spec with a `bench` section (and optionally a targets file). Output: rows,
 //! records, and the files of [`output`]. Trials run in parallel; each draws from its own seed,
 //! derived from the spec's, so results do not depend on the number of threads.
 
 mod aggregate;
+pub mod ceiling;
 mod error;
 pub mod fleet;
 mod generate;
@@ -20,7 +21,9 @@ mod trial;
 
 pub use aggregate::{Row, Spread, aggregate, success_by_bin};
 pub use error::BenchError;
-pub use generate::{Configuration, TargetsFile, generate, read_targets};
-pub use run::{BenchRun, run_bench};
-pub use strategies::{Context, SingleView, Strategy, UnknownStrategy, propose};
-pub use trial::{Stage, TrialRecord, base_world, run_trial};
+pub use generate::{Configuration, Generated, TargetsFile, generate, read_targets};
+pub use run::{BenchRun, InvalidConfiguration, run_bench};
+pub use strategies::{
+    Context, Proposal, SingleView, Strategy, UnknownStrategy, propose, propose_again,
+};
+pub use trial::{Stage, TrialRecord, base_world, invalid_reason, run_trial, trial_target};

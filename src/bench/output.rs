@@ -8,6 +8,9 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::aggregate::{Row, success_by_bin};
+use super::ceiling::{Gap, Unsolved};
+use super::generate::TargetsFile;
+use super::run::InvalidConfiguration;
 use super::strategies::Strategy;
 use super::trial::{Stage, TrialRecord};
 use crate::report::write_atomic;
@@ -40,6 +43,17 @@ pub struct BenchOutput<'a> {
     pub rows: &'a [Row],
     /// One record per strategy × configuration.
     pub trials: &'a [TrialRecord],
+    /// Configurations of a targets file that are not physically valid (`invalid_configuration`).
+    pub invalid_configurations: &'a [InvalidConfiguration],
+    /// Generated draws rejected as physically invalid.
+    pub rejected_draws: usize,
+    /// The configurations run, as a targets file (`targets.json`: `--targets` replays them).
+    #[serde(skip)]
+    pub targets: TargetsFile,
+    /// Each method against the collision-aware oracle.
+    pub gaps: &'a [Gap],
+    /// Configurations no method solves, and why.
+    pub unsolved: &'a [Unsolved],
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -69,7 +83,7 @@ pub fn markdown(rows: &[Row], records: &[TrialRecord], n: usize) -> String {
     if rows.iter().any(|r| r.label == Strategy::Oracle.label()) {
         let _ = writeln!(
             out,
-            "\nThe feasibility oracle is a sampled feasibility estimate (the proposed method with many seeds over the whole joint range): at least that many configurations admit a view; it bounds no method."
+            "\nThe collision-aware oracle is a sampled estimate of the ceiling (cylrun's objective with thousands of seeds over the whole joint range, every distinct feasible collision-free state tried in turn through planning, execution and verification): at least that many configurations admit a view that executes and verifies; it bounds no method."
         );
     }
     let _ = writeln!(out, "\nWhere the trials stopped:\n");
@@ -282,7 +296,7 @@ pub fn html(markdown_text: &str, rows: &[Row], records: &[TrialRecord]) -> Strin
     )
 }
 
-/// Writes the four files into `dir`.
+/// Writes the four files and `targets.json` into `dir`.
 ///
 /// # Errors
 /// The first I/O error.
@@ -291,6 +305,8 @@ pub fn write_all(dir: &Path, output: &BenchOutput<'_>, markdown_text: &str) -> s
     let json = serde_json::to_vec_pretty(output).map_err(std::io::Error::other)?;
     write_atomic(&dir.join("bench.json"), &json)?;
     write_atomic(&dir.join("bench.csv"), csv(output.trials).as_bytes())?;
+    let targets = serde_json::to_vec_pretty(&output.targets).map_err(std::io::Error::other)?;
+    write_atomic(&dir.join("targets.json"), &targets)?;
     write_atomic(
         &dir.join("bench.html"),
         html(markdown_text, output.rows, output.trials).as_bytes(),

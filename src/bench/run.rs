@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::{
     BenchError, Configuration, Context, Row, Strategy, TrialRecord, aggregate, base_world,
-    generate, read_targets, run_trial,
+    generate, invalid_reason, read_targets, run_trial,
 };
 use crate::ik::IkSettings;
 use crate::mission::{Cavity, Mission};
@@ -15,8 +15,13 @@ use crate::observe::camera_fk;
 
 /// A finished benchmark.
 pub struct BenchRun {
-    /// The configurations used.
+    /// The configurations used (physically valid ones only).
     pub configurations: Vec<Configuration>,
+    /// Configurations of a targets file that are not physically valid, with the reason; no
+    /// strategy runs on them and no row counts them (`invalid_configuration`).
+    pub invalid: Vec<InvalidConfiguration>,
+    /// Generated draws rejected as physically invalid (and drawn again).
+    pub rejected_draws: usize,
     /// q0.
     pub q0: Vec<f64>,
     /// One row per strategy.
@@ -27,11 +32,25 @@ pub struct BenchRun {
     pub wall_s: f64,
 }
 
-/// Seed of one trial, from the spec's seed, the configuration and the strategy.
-fn trial_seed(seed: u64, configuration: usize, strategy: Strategy) -> u64 {
-    let mut x = seed
-        ^ (configuration as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
-        ^ (strategy as u64 + 1).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+/// A configuration no strategy ran on: its tube is not physically possible.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct InvalidConfiguration {
+    /// Configuration id.
+    pub id: String,
+    /// Why (`the tube intersects table`).
+    pub reason: String,
+}
+
+/// Seed of one trial, from the spec's seed, the configuration's id and the strategy: a
+/// configuration gives the same trial whatever set or position it is run in.
+fn trial_seed(seed: u64, configuration: &str, strategy: Strategy) -> u64 {
+    // FNV-1a over the id: stable across platforms and releases, unlike `DefaultHasher`.
+    let id = configuration
+        .bytes()
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        });
+    let mut x = seed ^ id ^ (strategy as u64 + 1).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     x ^= x >> 31;
     x.wrapping_mul(0x94d0_49bb_1331_11eb)
 }
@@ -50,19 +69,12 @@ pub fn run_bench(
     let started = Instant::now();
     let spec = mission.bench.clone().unwrap_or_default();
     let base_from_world = mission.platform.world_from_base.inverse();
-    let (q0, configurations) = match targets {
-        Some(path) => read_targets(path, &base_from_world, mission.robot.chain.dof())?,
-        None => {
-            let camera = camera_fk(
-                &mission.robot.chain,
-                &mission.start,
-                &mission.robot.tip_from_camera,
-            );
-            (
-                mission.start.clone(),
-                generate(&spec, &camera, &mission.robot.intrinsics),
-            )
+    let (q0, file) = match targets {
+        Some(path) => {
+            let (q0, list) = read_targets(path, &base_from_world, mission.robot.chain.dof())?;
+            (q0, Some(list))
         }
+        None => (mission.start.clone(), None),
     };
     let cavity = Cavity {
         inner_radius: spec.cavity.inner_diameter / 2.0,
@@ -84,6 +96,26 @@ pub fn run_bench(
         cylrun_global_seeds: spec.cylrun_global_seeds,
         base_from_world,
     };
+    let check = |c: &Configuration| invalid_reason(&ctx, &world, cavity, c);
+    let (configurations, invalid, rejected_draws) = match file {
+        Some(list) => {
+            let (mut valid, mut invalid) = (Vec::new(), Vec::new());
+            for c in list {
+                match check(&c) {
+                    Some(reason) => invalid.push(InvalidConfiguration { id: c.id, reason }),
+                    None => valid.push(c),
+                }
+            }
+            (valid, invalid, 0)
+        }
+        None => {
+            let camera = camera_fk(&mission.robot.chain, &q0, &mission.robot.tip_from_camera);
+            let generated = generate(&spec, &camera, &mission.robot.intrinsics, &mut |c| {
+                check(c).is_none()
+            });
+            (generated.configurations, Vec::new(), generated.rejected)
+        }
+    };
     let pairs: Vec<(usize, Strategy)> = (0..configurations.len())
         .flat_map(|c| strategies.iter().map(move |&s| (c, s)))
         .collect();
@@ -94,7 +126,7 @@ pub fn run_bench(
             cavity,
             &configurations[c],
             s,
-            trial_seed(spec.seed, c, s),
+            trial_seed(spec.seed, &configurations[c].id, s),
         );
         tick();
         record
@@ -116,6 +148,8 @@ pub fn run_bench(
     let rows = aggregate(&records, strategies);
     Ok(BenchRun {
         configurations,
+        invalid,
+        rejected_draws,
         q0,
         rows,
         records,

@@ -3,19 +3,21 @@
 
 use std::f64::consts::TAU;
 use std::str::FromStr;
+use std::sync::Arc;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+use crate::collision::CollisionWorld;
 use crate::graph::{Cost, JointTerms, Objective, Terms, View};
 use crate::ik::{IkSettings, solve_pose};
 use crate::mission::{Mission, TargetTask};
 use crate::observe::{Constraints, Target, orthonormal_pair};
-use crate::pipeline::{Solved, solve_target};
+use crate::pipeline::{Solved, solve_excluding, solve_target};
 use crate::robot::{Chain, Iso};
-use crate::search::{SearchOutcome, SearchSettings, search};
+use crate::search::{SearchOutcome, search};
 use crate::verify::nominal_view;
 
 /// A viewpoint strategy.
@@ -35,7 +37,9 @@ pub enum Strategy {
     /// cylrun's defaults: refinement, a few seeds over the whole joint range, and a wider
     /// search when the first finds no feasible view (`solver.escalation_seeds`).
     Cylrun,
-    /// The feasibility oracle: the proposed method with many seeds over the whole joint range.
+    /// The collision-aware oracle: cylrun's objective with thousands of seeds over the whole
+    /// joint range, every distinct feasible collision-free state kept and tried in turn through
+    /// planning, execution and verification until one verifies.
     Oracle,
 }
 
@@ -73,7 +77,7 @@ impl Strategy {
             Self::Proposed => "Proposed",
             Self::ProposedRefined => "Proposed + SOCP refinement",
             Self::Cylrun => "cylrun: + SOCP, global seeds, escalation",
-            Self::Oracle => "Feasibility oracle",
+            Self::Oracle => "Collision-aware oracle",
         }
     }
 }
@@ -100,6 +104,8 @@ impl FromStr for Strategy {
 pub struct Proposal {
     /// Ranked goal states.
     pub goals: Vec<Vec<f64>>,
+    /// With no goal: the hard terms the closest state found violates (search-based rows).
+    pub violated: Vec<String>,
 }
 
 /// Settings shared by the strategies of one benchmark.
@@ -257,6 +263,7 @@ impl Objective for SingleView {
             wrist: 0.0,
             limit: 0.0,
             clearance: None,
+            collision: None,
             bottom_depth: None,
             image_outside: None,
         };
@@ -272,12 +279,14 @@ impl Objective for SingleView {
     }
 }
 
-/// The goal states a strategy proposes for `task` (with `target` its geometry), best first.
+/// The goal states a strategy proposes for `task` (with `target` its geometry and `world` the
+/// trial's collision world, its tube included), best first.
 pub fn propose(
     strategy: Strategy,
     ctx: &Context<'_>,
     task: &TargetTask,
     target: &Target,
+    world: &Arc<CollisionWorld>,
     seed: u64,
 ) -> Proposal {
     let mission = ctx.mission;
@@ -312,52 +321,79 @@ pub fn propose(
             }
         }
         Strategy::Proposed | Strategy::ProposedRefined | Strategy::Cylrun | Strategy::Oracle => {
-            let mut m = mission.clone();
-            m.refine.enabled = strategy != Strategy::Proposed;
-            m.seed_around.clear();
-            if strategy == Strategy::Cylrun {
-                m.search.global_seeds = m.search.global_seeds.max(ctx.cylrun_global_seeds as usize);
-            } else {
-                m.search.escalation_seeds = 0; // the paper's method searches once
-            }
-            let solution = if strategy == Strategy::Oracle {
-                oracle_solve(&m, task, target, ctx.q0, ctx.oracle_seeds)
-            } else {
-                solve_target(&m, task, target.clone(), ctx.q0, None).outcome
-            };
-            match solution {
-                Solved::Candidates(list) => list.into_iter().map(|r| r.candidate.q).collect(),
-                Solved::NoFeasibleView { .. } => Vec::new(),
-            }
+            let m = method_mission(strategy, ctx);
+            // The paper's rows are collision-blind, as the paper is: collisions are the planner's.
+            let world =
+                matches!(strategy, Strategy::Cylrun | Strategy::Oracle).then(|| world.clone());
+            return proposal(solve_target(&m, task, target.clone(), ctx.q0, world).outcome);
         }
     };
-    Proposal { goals }
+    Proposal {
+        goals,
+        violated: Vec::new(),
+    }
 }
 
-/// The oracle's search: the proposed objective, seeds uniform over the whole joint range.
-fn oracle_solve(
-    m: &Mission,
+/// cylrun's search again after every goal in `failed` failed planning: the escalation seeds at
+/// once, the failed goals excluded (issue #14).
+pub fn propose_again(
+    ctx: &Context<'_>,
     task: &TargetTask,
     target: &Target,
-    q0: &[f64],
-    global: u32,
-) -> Solved {
-    let graph = crate::graph::Graph::for_task(m, task, target.clone(), q0, None);
-    let settings = SearchSettings {
-        global_seeds: global as usize,
-        ..m.search.clone()
-    };
-    match search(&graph, &m.robot.chain, &[q0.to_vec()], &settings).outcome {
-        SearchOutcome::Feasible(list) => Solved::Candidates(
-            list.into_iter()
-                .map(|c| crate::refine::Refined {
-                    candidate: c,
-                    refinement: None,
-                })
-                .collect(),
-        ),
-        SearchOutcome::NoFeasibleView { best, violated } => {
-            Solved::NoFeasibleView { best, violated }
+    world: &Arc<CollisionWorld>,
+    failed: &[Vec<f64>],
+) -> Vec<Vec<f64>> {
+    let m = method_mission(Strategy::Cylrun, ctx);
+    let solved = solve_excluding(
+        &m,
+        task,
+        target.clone(),
+        ctx.q0,
+        Some(world.clone()),
+        failed,
+    );
+    proposal(solved.outcome).goals
+}
+
+/// The mission the search-based rows run: the paper's method (collision-blind, one search, no
+/// margin preference, distinct in joint space only), with refinement from `ProposedRefined`
+/// on; cylrun's defaults with its extra global seeds; the oracle's many global seeds and every
+/// distinct candidate kept.
+fn method_mission(strategy: Strategy, ctx: &Context<'_>) -> Mission {
+    let mut m = ctx.mission.clone();
+    m.refine.enabled = strategy != Strategy::Proposed;
+    m.seed_around.clear();
+    let s = &mut m.search;
+    match strategy {
+        Strategy::Cylrun => s.global_seeds = s.global_seeds.max(ctx.cylrun_global_seeds as usize),
+        Strategy::Oracle => {
+            s.global_seeds = ctx.oracle_seeds as usize;
+            s.candidates = ORACLE_CANDIDATES;
+            s.escalation_seeds = 0;
         }
+        _ => {
+            s.escalation_seeds = 0; // the paper's method searches once
+            s.collision_aware = false;
+            s.prefer_margin = false;
+            s.distinct_views = false;
+        }
+    }
+    m
+}
+
+/// Distinct candidates the oracle keeps at most (each is planned, executed and verified in
+/// turn until one verifies).
+const ORACLE_CANDIDATES: usize = 256;
+
+fn proposal(solved: Solved) -> Proposal {
+    match solved {
+        Solved::Candidates(list) => Proposal {
+            goals: list.into_iter().map(|r| r.candidate.q).collect(),
+            violated: Vec::new(),
+        },
+        Solved::NoFeasibleView { violated, .. } => Proposal {
+            goals: Vec::new(),
+            violated,
+        },
     }
 }

@@ -8,16 +8,21 @@ use serde::{Deserialize, Serialize};
 
 use super::generate::Configuration;
 use super::strategies::{Context, Strategy, propose};
+use super::strategies::{Proposal, propose_again};
 use crate::collision::CollisionWorld;
+use crate::collision::Contact;
 use crate::dispatch::{AgentCore, ExecutionStatus, Executor, check_execution};
 use crate::mission::{Cavity, TargetSource, TargetTask};
+use crate::observe::Constraints;
+use crate::observe::Target;
 use crate::pipeline::{
     PlanningProblem, plan_candidates, plan_message, platform_info, tube_obstacle,
 };
+use crate::plan::PlannedPath;
 use crate::report::PlanStatus;
 use crate::settings::ExecutionSettings;
 use crate::sim::SimulatedArm;
-use crate::verify::verify;
+use crate::verify::{Verification, verify};
 
 /// Where a trial stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -94,6 +99,13 @@ pub struct TrialRecord {
     pub achieved_joints_rad: Option<Vec<f64>>,
     /// The target as verified (after the camera-side check): opening and axis, base frame.
     pub target_base: Option<([f64; 3], [f64; 3])>,
+    /// What the closest state violates: the hard terms of the best infeasible state
+    /// (no feasible view), or the failed criteria at the measured state (verification).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub violated: Vec<String>,
+    /// Whether cylrun searched again after every goal failed planning.
+    #[serde(default)]
+    pub escalated: bool,
     /// Time to propose goal states (search, refinement, IK), s.
     pub viewpoint_s: f64,
     /// Planning time over the goals tried, s.
@@ -106,7 +118,64 @@ pub struct TrialRecord {
     pub total_s: f64,
 }
 
+/// The task and target (after the camera-side check at q0) of a configuration.
+pub fn trial_target(
+    ctx: &Context<'_>,
+    cavity: Cavity,
+    config: &Configuration,
+) -> (TargetTask, Target) {
+    let mission = ctx.mission;
+    let opening = nalgebra::Vector3::from(config.opening_m);
+    let task = TargetTask {
+        id: config.id.clone(),
+        pointer: String::new(),
+        cavity,
+        source: TargetSource::Known {
+            opening,
+            axis: config.unit_axis(),
+        },
+        constraints: mission.defaults.clone(),
+        collide: true,
+        truth: None,
+    };
+    let camera =
+        crate::observe::camera_fk(&mission.robot.chain, ctx.q0, &mission.robot.tip_from_camera);
+    let target = task
+        .target_at(opening, config.unit_axis())
+        .facing(&camera.translation.vector);
+    (task, target)
+}
+
+/// Why a configuration is not physically valid (issue #14): its tube, outer wall included,
+/// intersects a platform obstacle (a tube through the table), or the arm at q0.
+pub fn invalid_reason(
+    ctx: &Context<'_>,
+    base_world: &CollisionWorld,
+    cavity: Cavity,
+    config: &Configuration,
+) -> Option<String> {
+    let (_, target) = trial_target(ctx, cavity, config);
+    let tube = tube_obstacle(&config.id, &target);
+    if let Some(obstacle) = base_world.obstacle_hits(&tube) {
+        return Some(format!("the tube intersects {obstacle}"));
+    }
+    let mut world = base_world.clone();
+    world.add_obstacle(&tube);
+    let chain = &ctx.mission.robot.chain;
+    let mut frames = vec![crate::robot::Iso::identity(); chain.dof() + 1];
+    match world.contact(chain, ctx.q0, &mut frames) {
+        Some(Contact::Obstacle { link, obstacle }) if obstacle == config.id => {
+            Some(format!("the tube intersects {link} at the start posture"))
+        }
+        _ => None,
+    }
+}
+
 /// Runs `strategy` on `config`; `base_world` is the platform scene without the target.
+///
+/// The first goal that plans is executed and verified. The oracle goes on to the next goal
+/// until one verifies; cylrun, when no goal plans, searches again once with the escalation
+/// seeds, the failed goals excluded (issue #14).
 pub fn run_trial(
     ctx: &Context<'_>,
     base_world: &CollisionWorld,
@@ -117,57 +186,13 @@ pub fn run_trial(
 ) -> TrialRecord {
     let started = Instant::now();
     let mission = ctx.mission;
-    let task = TargetTask {
-        id: config.id.clone(),
-        pointer: String::new(),
-        cavity,
-        source: TargetSource::Known {
-            opening: nalgebra::Vector3::from(config.opening_m),
-            axis: config.unit_axis(),
-        },
-        constraints: mission.defaults.clone(),
-        collide: true,
-        truth: None,
-    };
-    let camera =
-        crate::observe::camera_fk(&mission.robot.chain, ctx.q0, &mission.robot.tip_from_camera);
-    let target = task
-        .target_at(
-            nalgebra::Vector3::from(config.opening_m),
-            config.unit_axis(),
-        )
-        .facing(&camera.translation.vector);
-    let proposal = propose(strategy, ctx, &task, &target, seed);
-    let viewpoint_s = started.elapsed().as_secs_f64();
-    let mut record = TrialRecord {
-        strategy,
-        configuration: config.id.clone(),
-        depth_m: config.depth_m,
-        tilt_rad: config.tilt_rad,
-        stage: Stage::NoFeasibleView,
-        candidates: proposal.goals.len(),
-        executed_rank: None,
-        position_error_m: None,
-        angular_error_rad: None,
-        visibility: None,
-        axis_error_rad: None,
-        lateral_error_m: None,
-        axial_distance_m: None,
-        achieved_joints_rad: None,
-        target_base: None,
-        viewpoint_s,
-        plan_s: 0.0,
-        execute_s: 0.0,
-        verify_s: 0.0,
-        total_s: 0.0,
-    };
-    if proposal.goals.is_empty() {
-        record.total_s = started.elapsed().as_secs_f64();
-        return record;
-    }
+    let (task, target) = trial_target(ctx, cavity, config);
     let mut world = base_world.clone();
     world.add_obstacle(&tube_obstacle(&config.id, &target));
-    let plan_started = Instant::now();
+    let world = Arc::new(world);
+    let proposal = propose(strategy, ctx, &task, &target, &world, seed);
+    let mut record = TrialRecord::new(strategy, config, &proposal, started.elapsed().as_secs_f64());
+    let mut goals = proposal.goals;
     let problem = PlanningProblem {
         mission,
         world: &world,
@@ -176,22 +201,68 @@ pub fn run_trial(
         target: &target,
         target_id: &config.id,
     };
-    let attempts = plan_candidates(&problem, &proposal.goals);
-    record.plan_s = plan_started.elapsed().as_secs_f64();
-    let Some((rank, path)) = attempts.chosen else {
-        let free = attempts
-            .records
-            .iter()
-            .any(|r| matches!(r.status, PlanStatus::NoPath | PlanStatus::Timeout));
-        record.stage = if free {
-            Stage::NoPath
-        } else {
-            Stage::AllInCollision
+    let mut offset = 0;
+    while offset < goals.len() {
+        let plan_started = Instant::now();
+        let attempts = plan_candidates(&problem, &goals[offset..]);
+        record.plan_s += plan_started.elapsed().as_secs_f64();
+        let Some((rank, path)) = attempts.chosen else {
+            let escalate = strategy == Strategy::Cylrun
+                && !record.escalated
+                && mission.search.escalation_seeds > 0;
+            if escalate {
+                let again = Instant::now();
+                record.escalated = true;
+                goals = propose_again(ctx, &task, &target, &world, &goals);
+                record.viewpoint_s += again.elapsed().as_secs_f64();
+                record.candidates += goals.len();
+                offset = 0;
+                continue;
+            }
+            if record.executed_rank.is_none() {
+                let free = attempts
+                    .records
+                    .iter()
+                    .any(|r| matches!(r.status, PlanStatus::NoPath | PlanStatus::Timeout));
+                record.stage = if free {
+                    Stage::NoPath
+                } else {
+                    Stage::AllInCollision
+                };
+            }
+            break;
         };
-        record.total_s = started.elapsed().as_secs_f64();
-        return record;
-    };
-    let execute_started = Instant::now();
+        let rank = offset + rank;
+        let execute_started = Instant::now();
+        let measured = execute(ctx, config, strategy, seed, &path);
+        record.execute_s += execute_started.elapsed().as_secs_f64();
+        record.executed_rank = Some(rank);
+        let Some(measured) = measured else {
+            record.stage = Stage::ExecutionRefused;
+            break;
+        };
+        let verify_started = Instant::now();
+        record.verify(ctx, &task, &target, measured);
+        record.verify_s += verify_started.elapsed().as_secs_f64();
+        if record.stage == Stage::Success || strategy != Strategy::Oracle {
+            break;
+        }
+        offset = rank;
+    }
+    record.total_s = started.elapsed().as_secs_f64();
+    record
+}
+
+/// Executes `path` on a fresh simulated arm at q0: the checked measured final state, or
+/// `None` when the platform refused or failed it.
+fn execute(
+    ctx: &Context<'_>,
+    config: &Configuration,
+    strategy: Strategy,
+    seed: u64,
+    path: &PlannedPath,
+) -> Option<Vec<f64>> {
+    let mission = ctx.mission;
     let model = ExecutionSettings {
         rng_seed: seed,
         ..mission.execution.clone()
@@ -205,56 +276,109 @@ pub fn run_trial(
         mission,
         format!("{}-{}", config.id, strategy.name()),
         &config.id,
-        &path,
+        path,
     );
-    let result = agent.execute(&plan);
-    record.execute_s = execute_started.elapsed().as_secs_f64();
-    record.executed_rank = Some(rank);
-    let measured = match result {
+    match agent.execute(&plan) {
         Ok(r)
             if r.status == ExecutionStatus::Succeeded
                 && check_execution(&plan, &r, &mission.robot.chain).is_ok() =>
         {
-            r.measured_final_rad
+            Some(r.measured_final_rad)
         }
-        _ => {
-            record.stage = Stage::ExecutionRefused;
-            record.total_s = started.elapsed().as_secs_f64();
-            return record;
+        _ => None,
+    }
+}
+
+impl TrialRecord {
+    /// A record of a trial whose viewpoint stage took `viewpoint_s`, before planning.
+    fn new(
+        strategy: Strategy,
+        config: &Configuration,
+        proposal: &Proposal,
+        viewpoint_s: f64,
+    ) -> Self {
+        Self {
+            strategy,
+            configuration: config.id.clone(),
+            depth_m: config.depth_m,
+            tilt_rad: config.tilt_rad,
+            stage: Stage::NoFeasibleView,
+            candidates: proposal.goals.len(),
+            executed_rank: None,
+            position_error_m: None,
+            angular_error_rad: None,
+            visibility: None,
+            axis_error_rad: None,
+            lateral_error_m: None,
+            axial_distance_m: None,
+            achieved_joints_rad: None,
+            target_base: None,
+            violated: proposal.violated.clone(),
+            escalated: false,
+            viewpoint_s,
+            plan_s: 0.0,
+            execute_s: 0.0,
+            verify_s: 0.0,
+            total_s: 0.0,
         }
-    };
-    let verify_started = Instant::now();
-    let verified = verify(
-        &mission.robot.chain,
-        &mission.robot.tip_from_camera,
-        &mission.robot.intrinsics,
-        &target,
-        &task.constraints,
-        &measured,
-        &ctx.base_from_world,
-    );
-    // A checked reply's state has one finite value per joint: this never refuses.
-    let Ok(v) = verified else {
-        record.stage = Stage::ExecutionRefused;
-        record.total_s = started.elapsed().as_secs_f64();
-        return record;
-    };
-    record.target_base = Some((target.opening.into(), target.axis.into_inner().into()));
-    record.verify_s = verify_started.elapsed().as_secs_f64();
-    record.stage = if v.success {
-        Stage::Success
-    } else {
-        Stage::VerificationFailed
-    };
-    record.position_error_m = Some(v.position_error_m);
-    record.angular_error_rad = Some(v.angular_error_rad);
-    record.visibility = Some(v.visibility);
-    record.axis_error_rad = Some(v.axis_error_rad);
-    record.lateral_error_m = Some(v.lateral_error_m);
-    record.axial_distance_m = Some(v.axial_distance_m);
-    record.achieved_joints_rad = Some(measured);
-    record.total_s = started.elapsed().as_secs_f64();
-    record
+    }
+
+    /// Verifies the measured state and records the result.
+    fn verify(
+        &mut self,
+        ctx: &Context<'_>,
+        task: &TargetTask,
+        target: &Target,
+        measured: Vec<f64>,
+    ) {
+        let robot = &ctx.mission.robot;
+        let verified = verify(
+            &robot.chain,
+            &robot.tip_from_camera,
+            &robot.intrinsics,
+            target,
+            &task.constraints,
+            &measured,
+            &ctx.base_from_world,
+        );
+        // A checked reply's state has one finite value per joint: this never refuses.
+        let Ok(v) = verified else {
+            self.stage = Stage::ExecutionRefused;
+            return;
+        };
+        self.target_base = Some((target.opening.into(), target.axis.into_inner().into()));
+        self.stage = if v.success {
+            Stage::Success
+        } else {
+            Stage::VerificationFailed
+        };
+        self.violated = failed_criteria(&v, &task.constraints);
+        self.position_error_m = Some(v.position_error_m);
+        self.angular_error_rad = Some(v.angular_error_rad);
+        self.visibility = Some(v.visibility);
+        self.axis_error_rad = Some(v.axis_error_rad);
+        self.lateral_error_m = Some(v.lateral_error_m);
+        self.axial_distance_m = Some(v.axial_distance_m);
+        self.achieved_joints_rad = Some(measured);
+    }
+}
+
+/// The criteria a verification failed: `axis`, `lateral`, `standoff`, `visibility`.
+fn failed_criteria(v: &Verification, c: &Constraints) -> Vec<String> {
+    let visibility = c.deciding_visibility(v.visibility, v.visibility_in_image);
+    [
+        ("axis", v.axis_error_rad > c.axis_max_rad),
+        ("lateral", v.lateral_error_m > c.lateral_max_m),
+        (
+            "standoff",
+            !(c.standoff_min_m..=c.standoff_max_m).contains(&v.axial_distance_m),
+        ),
+        ("visibility", visibility < c.visibility_min),
+    ]
+    .into_iter()
+    .filter(|(_, failed)| *failed)
+    .map(|(name, _)| name.to_owned())
+    .collect()
 }
 
 /// The platform scene of a benchmark as a collision world (targets are added per trial).

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::{Exit, Failure};
 use crate::bench::output::{BenchOutput, markdown, write_all};
-use crate::bench::{Strategy, run_bench};
+use crate::bench::{Strategy, TargetsFile, ceiling, run_bench};
 use crate::mission::load_mission;
 use crate::observe::VisibilityModel;
 
@@ -33,7 +33,15 @@ pub fn run(
     let run = run_bench(&mission, targets, &strategies, jobs, &tick)?;
     counter.finish();
     let n = run.configurations.len();
-    let text = markdown(&run.rows, &run.records, n);
+    let gaps = ceiling::gaps(&run.records, &strategies);
+    let unsolved = ceiling::unsolved(&run.records, &strategies);
+    let mut text = markdown(&run.rows, &run.records, n);
+    text.push_str(&ceiling::markdown(
+        &gaps,
+        &unsolved,
+        &run.invalid,
+        run.rejected_draws,
+    ));
     print!("{text}");
     let dir: PathBuf = out.map_or_else(
         || Path::new("reports").join(&mission.name),
@@ -50,10 +58,15 @@ pub fn run(
         wall_s: run.wall_s,
         rows: &run.rows,
         trials: &run.records,
+        invalid_configurations: &run.invalid,
+        rejected_draws: run.rejected_draws,
+        targets: TargetsFile::of(&run.q0, &run.configurations),
+        gaps: &gaps,
+        unsolved: &unsolved,
     };
     write_all(&dir, &output, &text).map_err(|e| Failure::write(&dir, e))?;
     println!(
-        "\n{n} configurations × {} strategies (`{}` visibility) in {:.1} s on {jobs} threads; files: {}/bench.{{md,json,csv,html}}",
+        "\n{n} configurations × {} strategies (`{}` visibility) in {:.1} s on {jobs} threads; files: {}/bench.{{md,json,csv,html}}, targets.json",
         strategies.len(),
         mission.defaults.visibility_model.name(),
         run.wall_s,

@@ -211,8 +211,10 @@ impl CollisionWorld {
         for i in 0..parts.len() {
             for j in i + 1..parts.len() {
                 let (a, b) = (&parts[i], &parts[j]);
+                // Bodies on adjacent frames meet at their joint: never checked (MoveIt's
+                // `Adjacent` rule, applied even without a matrix).
                 if a.body != b.body
-                    && a.frame != b.frame
+                    && a.frame.abs_diff(b.frame) > 1
                     && matrix.enabled(&bodies[a.body], &bodies[b.body])
                 {
                     self_pairs.push((i, j));
@@ -352,6 +354,56 @@ impl CollisionWorld {
         best
     }
 
+    /// How deep the state whose frames are given is in collision, m: the summed penetration
+    /// depths of the enabled self-collision pairs (shapes as modelled) and of the moving
+    /// shapes, padded, into the static obstacles; 0 exactly when [`Self::contact_at`] finds
+    /// nothing. A hard term the search can descend (issue #14): deeper is worse, and a shallow
+    /// graze is nearly free. Bounding spheres cull pairs first; an exact contact query runs only
+    /// for pairs that intersect. Allocates nothing.
+    pub fn penetration_at(&self, frames: &[Iso]) -> f64 {
+        let world_of = |p: &RobotPart| frames[p.frame] * p.frame_from_shape;
+        // The centre alone decides the bounding tests: no rotation product for culled pairs.
+        let centre_of = |p: &RobotPart| {
+            frames[p.frame].transform_point(&p.frame_from_shape.translation.vector.into())
+        };
+        let mut depth = 0.0;
+        for &(i, j) in &self.self_pairs {
+            let (a, b) = (&self.parts[i], &self.parts[j]);
+            if (centre_of(a) - centre_of(b)).norm() > a.radius + b.radius {
+                continue;
+            }
+            depth += penetration(
+                &to_pose(&world_of(a)),
+                &a.shape,
+                &to_pose(&world_of(b)),
+                &b.shape,
+            );
+        }
+        for part in self.parts.iter().filter(|p| p.frame > 0) {
+            let centre = centre_of(part).coords;
+            let mut parry_pose = None;
+            for s in &self.statics {
+                if s.box_distance(&centre) > part.padded_radius {
+                    continue;
+                }
+                let pp = *parry_pose.get_or_insert_with(|| to_pose(&world_of(part)));
+                depth += penetration(&pp, &part.padded, &s.pose, &s.shape);
+            }
+        }
+        depth
+    }
+
+    /// Whether an obstacle (in the base frame) intersects any static obstacle already in the
+    /// world: the name of the first it meets (a tube through the table, issue #14).
+    pub fn obstacle_hits(&self, obstacle: &Obstacle) -> Option<String> {
+        let (local, shape) = obstacle_shape(&obstacle.geometry);
+        let pose = to_pose(&(obstacle.base_from_shape * local));
+        self.statics
+            .iter()
+            .find(|s| intersects(&pose, &shape, &s.pose, &s.shape))
+            .map(|s| s.name.clone())
+    }
+
     /// The first contact at joint values `q`, computing FK into `frames` (length `dof + 1`).
     pub fn contact(&self, chain: &Chain, q: &[f64], frames: &mut [Iso]) -> Option<Contact> {
         fk_frames(chain, q, frames);
@@ -383,6 +435,19 @@ fn reach_bounds(chain: &Chain, parts: &[RobotPart]) -> Vec<f64> {
                 .fold(0.0, f64::max)
         })
         .collect()
+}
+
+/// The penetration depth of two shapes, m (0 when they do not intersect). A pair that
+/// intersects but whose depth parry cannot compute counts as 1 mm, so it is never free.
+fn penetration(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape) -> f64 {
+    const UNKNOWN_DEPTH: f64 = 1e-3;
+    if !intersects(p1, s1, p2, s2) {
+        return 0.0;
+    }
+    match query::contact(p1, &**s1, p2, &**s2, 0.0) {
+        Ok(Some(c)) => (-c.dist).max(UNKNOWN_DEPTH),
+        _ => UNKNOWN_DEPTH,
+    }
 }
 
 fn intersects(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape) -> bool {

@@ -45,7 +45,10 @@ pub struct Graph {
     last_from_camera: Iso,
     proxy: Vector3<f64>,
     clearance: Option<ClearanceTerm>,
+    collision: Option<Arc<CollisionWorld>>,
     image: Option<ImageTerm>,
+    /// The same graph without the collision term: what a seed descends first.
+    coarse: Option<Box<Graph>>,
 }
 
 /// What the graph is compiled from.
@@ -68,6 +71,8 @@ pub struct GraphInput<'a> {
     pub quality: QualityWeights,
     /// The scene for the optional clearance term.
     pub world: Option<Arc<CollisionWorld>>,
+    /// Whether the goal state's collisions (with `world`) are a hard term (`solver.collision_aware`).
+    pub collision_aware: bool,
     /// The camera, for the optional in-image term.
     pub intrinsics: Intrinsics,
 }
@@ -113,6 +118,7 @@ impl Graph {
             hard: mission.weights.hard.clone(),
             quality: mission.weights.quality.clone(),
             world,
+            collision_aware: mission.search.collision_aware,
             intrinsics: mission.robot.intrinsics,
         })
     }
@@ -125,6 +131,7 @@ impl Graph {
         let camera = start.frames()[chain.dof()] * input.last_from_camera;
         let target = input.target.facing(&camera.translation.vector);
         let proxy = input.constraints.gaze_proxy(&target);
+        let collision = input.world.clone().filter(|_| input.collision_aware);
         let clearance = match (input.world, input.constraints.scene_clearance_min_m) {
             (Some(world), Some(min)) => Some(ClearanceTerm { world, min }),
             _ => None,
@@ -139,7 +146,7 @@ impl Graph {
                 *w = true;
             }
         }
-        Self {
+        let mut graph = Self {
             target,
             constraints: input.constraints,
             hard: input.hard,
@@ -154,8 +161,15 @@ impl Graph {
             last_from_camera: input.last_from_camera,
             proxy,
             clearance,
+            collision: None,
             image,
+            coarse: None,
+        };
+        if collision.is_some() {
+            graph.coarse = Some(Box::new(graph.clone()));
+            graph.collision = collision;
         }
+        graph
     }
 
     /// The camera pose at a state whose chain frames are `frames`.
@@ -208,6 +222,11 @@ impl Graph {
     pub fn clearance_term(&self) -> Option<&ClearanceTerm> {
         self.clearance.as_ref()
     }
+
+    /// Whether the goal state's collisions are a hard term.
+    pub fn collision_aware(&self) -> bool {
+        self.collision.is_some()
+    }
 }
 
 impl Objective for Graph {
@@ -216,7 +235,13 @@ impl Objective for Graph {
     }
 
     fn needs_frames(&self) -> bool {
-        self.clearance.is_some()
+        self.clearance.is_some() || self.collision.is_some()
+    }
+
+    /// Without the collision term, when there is one: its queries are the dearest of all, so a
+    /// seed descends this first and pays for them only if it ends feasible but in collision.
+    fn coarse(&self) -> Option<&Self> {
+        self.coarse.as_deref()
     }
 
     /// The per-joint terms (E_bound, E_motion, E_wrist and E_limit contributions) of joint `i`
@@ -333,6 +358,21 @@ impl Objective for Graph {
         }
         let gaze = gaze_error_of(p, z, &self.proxy);
         quality += w.gaze * gaze * gaze;
+        // The collision term only adds to J_hard, and its queries are the dearest of all: last,
+        // for a state that can still win (issue #14: collision-free candidates by construction).
+        if loses(hard, quality) {
+            return None;
+        }
+        let collision = self
+            .collision
+            .as_ref()
+            .map(|world| frames.map_or(0.0, |frames| world.penetration_at(frames)));
+        if let Some(depth) = collision {
+            hard += h.collision * depth * depth;
+            if loses(hard, quality) {
+                return None;
+            }
+        }
         let terms = Terms {
             axis_error,
             lateral_error,
@@ -343,6 +383,7 @@ impl Objective for Graph {
             wrist,
             limit,
             clearance,
+            collision,
             bottom_depth,
             image_outside,
         };

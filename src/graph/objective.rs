@@ -26,6 +26,13 @@ pub trait Objective: Sync {
         incumbent: Option<&Cost>,
     ) -> Option<(Cost, Terms)>;
 
+    /// A cheaper objective a seed descends first, when this one has a term too dear for every
+    /// trial (the goal state's collisions): a seed that ends feasible under it but not under
+    /// `self` goes on under `self`. `None`: descend `self` from the start.
+    fn coarse(&self) -> Option<&Self> {
+        None
+    }
+
     /// Names of the hard terms a state violates.
     fn violated(&self, terms: &Terms) -> Vec<String>;
 

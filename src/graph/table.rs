@@ -117,6 +117,9 @@ impl Graph {
                 h.clearance,
             ));
         }
+        if let Some(depth) = terms.collision {
+            rows.push(hard("collision", depth, None, Some(0.0), h.collision));
+        }
         if let (Some(z), Some(max)) = (terms.bottom_depth, c.bottom_depth_max_m) {
             rows.push(hard("bottom_depth", z, None, Some(max), h.acuity));
         }

@@ -28,6 +28,9 @@ pub struct Terms {
     pub limit: f64,
     /// Distance from the robot to the nearest scene obstacle, m (clearance term only).
     pub clearance: Option<f64>,
+    /// Summed penetration depth of the goal state's collisions, m (`solver.collision_aware`
+    /// only; 0 when free).
+    pub collision: Option<f64>,
     /// Depth of the bottom centre along the optical axis, m (acuity term only).
     pub bottom_depth: Option<f64>,
     /// How far the bottom circle reaches outside the image, rad of view angle
@@ -110,6 +113,7 @@ impl Terms {
             wrist: f64::NAN,
             limit: f64::NAN,
             clearance: None,
+            collision: None,
             bottom_depth: None,
             image_outside: None,
         }

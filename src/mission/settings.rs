@@ -74,6 +74,10 @@ fn search(s: &SolverSpec) -> SearchSettings {
         rng_seed: s.rng_seed,
         global_seeds: s.global_seeds as usize,
         escalation_seeds: s.escalation_seeds as usize,
+        collision_aware: s.collision_aware,
+        escalation_rounds: s.escalation_rounds as usize,
+        prefer_margin: s.prefer_margin,
+        distinct_views: s.distinct_views,
     }
 }
 

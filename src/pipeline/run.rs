@@ -81,8 +81,9 @@ pub enum RunError {
 pub(super) struct Runner<'a> {
     pub(super) mission: &'a Mission,
     pub(super) world: Arc<CollisionWorld>,
-    /// Whether any target has the clearance term (the search then needs the world).
-    pub(super) clearance: bool,
+    /// Whether the search needs the world: some target has the clearance term, or the search
+    /// is collision-aware.
+    pub(super) search_needs_world: bool,
     pub(super) planner: PlannerSettings,
     pub(super) executor: &'a mut dyn Executor,
     pub(super) progress: &'a mut dyn FnMut(Event),
@@ -105,7 +106,7 @@ pub fn run_mission(mission: &Mission, options: RunOptions<'_>) -> Result<Report,
     let report = empty_report(mission, &scene, &options.run_id);
     let mut runner = Runner {
         mission,
-        clearance: mission.needs_scene_clearance(),
+        search_needs_world: mission.needs_scene_clearance() || mission.search.collision_aware,
         world: Arc::new(world),
         planner: mission.planner.clone(),
         executor: options.executor,

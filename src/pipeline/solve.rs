@@ -3,6 +3,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::margin::{prefer_margin, slack_at_risk, tracking_error};
 use super::world::{mission_scene, mission_world};
 use crate::collision::{CollisionWorld, MatrixError};
 use crate::graph::Graph;
@@ -10,7 +11,10 @@ use crate::mission::{Mission, TargetTask};
 use crate::observe::Target;
 use crate::refine::{Refined, Refinement, refine_all};
 use crate::report::CandidateReport;
-use crate::search::{Candidate, SearchOutcome, SearchSettings, SearchStats, search};
+use crate::search::{
+    Candidate, Escalation, EscalationReason, SearchOutcome, SearchSettings, SearchStats, search,
+    search_excluding,
+};
 
 /// What the viewpoint stage produced for one target.
 #[derive(Clone)]
@@ -23,6 +27,9 @@ pub struct Solution {
     pub stats: SearchStats,
     /// Ranked refined candidates, or the no-feasible-view outcome.
     pub outcome: Solved,
+    /// Per candidate (in rank order), the normalized observation slack the platform's tracking
+    /// error can eat ([`slack_at_risk`]).
+    pub slack_at_risk: Vec<f64>,
     /// Search wall time, s.
     pub search_s: f64,
     /// Refinement wall time, s.
@@ -30,6 +37,8 @@ pub struct Solution {
 }
 
 /// Candidates or none.
+// One value per target, moved a handful of times: boxing the larger variant buys nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum Solved {
     /// Ranked candidates, best first.
@@ -51,7 +60,7 @@ pub enum Solved {
 /// [`MatrixError`] when the scene-clearance term needs the collision world and the robot's
 /// self-collision matrix cannot be read. An infeasible target is a [`Solved::NoFeasibleView`].
 pub fn solve_mission(mission: &Mission) -> Result<Vec<Solution>, MatrixError> {
-    let world = if mission.needs_scene_clearance() {
+    let world = if mission.needs_scene_clearance() || mission.search.collision_aware {
         Some(Arc::new(mission_world(mission, &mission_scene(mission))?))
     } else {
         None
@@ -76,7 +85,8 @@ pub fn solve_mission(mission: &Mission) -> Result<Vec<Solution>, MatrixError> {
     Ok(solutions)
 }
 
-/// Solves one target from the current state `q_current`.
+/// Solves one target from the current state `q_current`; when no seed is feasible, a wider
+/// search runs (`solver.escalation_seeds`, reason `no_feasible_view`).
 pub fn solve_target(
     mission: &Mission,
     task: &TargetTask,
@@ -84,49 +94,131 @@ pub fn solve_target(
     q_current: &[f64],
     world: Option<Arc<CollisionWorld>>,
 ) -> Solution {
+    solve(mission, task, target, q_current, world, &[])
+}
+
+/// The wider search after every candidate in `failed` failed planning (issue #14): the
+/// escalation seeds run at once (reason `planning_failed`), and no candidate within
+/// `distinct_min` of a failed state is kept.
+pub fn solve_excluding(
+    mission: &Mission,
+    task: &TargetTask,
+    target: Target,
+    q_current: &[f64],
+    world: Option<Arc<CollisionWorld>>,
+    failed: &[Vec<f64>],
+) -> Solution {
+    solve(mission, task, target, q_current, world, failed)
+}
+
+/// How many times more seeds each escalation round has than the one before.
+pub const ESCALATION_GROWTH: usize = 8;
+
+fn solve(
+    mission: &Mission,
+    task: &TargetTask,
+    target: Target,
+    q_current: &[f64],
+    world: Option<Arc<CollisionWorld>>,
+    failed: &[Vec<f64>],
+) -> Solution {
     let chain = &mission.robot.chain;
     let graph = Graph::for_task(mission, task, target, q_current, world);
     let started = Instant::now();
     let mut centers = vec![q_current.to_vec()];
     centers.extend(mission.seed_around.iter().cloned());
     let settings = &mission.search;
-    let mut result = search(&graph, chain, &centers, settings);
     let escalation = settings.escalation_seeds;
-    if escalation > 0 && matches!(result.outcome, SearchOutcome::NoFeasibleView { .. }) {
-        // The wider search's seeds start with the first one's (one RNG stream, drawn in
-        // order), so its best is never worse.
+    // The wider search's seeds start with the first one's (one RNG stream, drawn in order),
+    // so its best is never worse.
+    let wider = SearchSettings {
+        global_seeds: settings.global_seeds + escalation,
+        ..settings.clone()
+    };
+    let mut result = if failed.is_empty() {
+        search(&graph, chain, &centers, settings)
+    } else {
+        let mut result = search_excluding(&graph, chain, &centers, &wider, failed);
+        result.stats.escalated = true;
+        result.stats.escalation = Some(Escalation {
+            reason: EscalationReason::PlanningFailed,
+            extra_global_seeds: escalation,
+            excluded_states: failed.len(),
+            rounds: 1,
+        });
+        result
+    };
+    // Each round has ESCALATION_GROWTH times the seeds of the one before.
+    let (mut extra, mut rounds) = (escalation, 0);
+    while failed.is_empty()
+        && extra > 0
+        && rounds < settings.escalation_rounds
+        && matches!(result.outcome, SearchOutcome::NoFeasibleView { .. })
+    {
+        let before = result.stats;
         let wider = SearchSettings {
-            global_seeds: settings.global_seeds + escalation,
+            global_seeds: settings.global_seeds + extra,
             ..settings.clone()
         };
-        let first = result.stats;
         result = search(&graph, chain, &centers, &wider);
-        result.stats.evaluations += first.evaluations;
-        result.stats.updates += first.updates;
-        result.stats.elapsed_s += first.elapsed_s;
+        rounds += 1;
+        result.stats.evaluations += before.evaluations;
+        result.stats.updates += before.updates;
+        result.stats.elapsed_s += before.elapsed_s;
         result.stats.escalated = true;
+        result.stats.escalation = Some(Escalation {
+            reason: EscalationReason::NoFeasibleView,
+            extra_global_seeds: extra,
+            excluded_states: 0,
+            rounds,
+        });
+        extra *= ESCALATION_GROWTH;
     }
-    let search_s = started.elapsed().as_secs_f64();
-    let started = Instant::now();
-    let outcome = match result.outcome {
-        SearchOutcome::Feasible(candidates) => Solved::Candidates(refine_all(
+    let error = tracking_error(&mission.execution);
+    let refined = |candidates: &[Candidate]| {
+        let list = refine_all(
             &graph,
             chain,
-            &candidates,
+            candidates,
             &mission.refine,
             settings.distinct_min,
-        )),
+        );
+        let at_risk: Vec<f64> = list
+            .iter()
+            .map(|r| slack_at_risk(&graph, chain, &r.candidate.q, &error))
+            .collect();
+        (list, at_risk)
+    };
+    let search_s = started.elapsed().as_secs_f64();
+    let refine_started = Instant::now();
+    let outcome = match result.outcome {
+        SearchOutcome::Feasible(candidates) => {
+            let (mut list, mut at_risk) = refined(&candidates);
+            if settings.prefer_margin {
+                prefer_margin(
+                    &graph,
+                    chain,
+                    &mission.refine,
+                    &error,
+                    &mut list,
+                    &mut at_risk,
+                );
+            }
+            (Solved::Candidates(list), at_risk)
+        }
         SearchOutcome::NoFeasibleView { best, violated } => {
-            Solved::NoFeasibleView { best, violated }
+            (Solved::NoFeasibleView { best, violated }, Vec::new())
         }
     };
+    let (outcome, at_risk) = outcome;
     Solution {
         target_id: task.id.clone(),
         graph,
         stats: result.stats,
         outcome,
+        slack_at_risk: at_risk,
         search_s,
-        refine_s: started.elapsed().as_secs_f64(),
+        refine_s: refine_started.elapsed().as_secs_f64(),
     }
 }
 
@@ -158,6 +250,11 @@ impl Solution {
             min_slack: self.graph.min_slack(&c.terms),
             terms: self.graph.table(&c.terms),
             seed: c.seed,
+            kept: c.kept,
+            slack_at_risk: rank
+                .checked_sub(1)
+                .and_then(|i| self.slack_at_risk.get(i))
+                .copied(),
             refinement: refinement.cloned(),
         }
     }

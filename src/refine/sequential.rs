@@ -100,6 +100,7 @@ pub fn refine(
             cost,
             terms,
             seed: candidate.seed,
+            kept: candidate.kept,
         },
         refinement: Some(Refinement {
             before: before.0,

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::graph::TermValue;
 use crate::refine::Refinement;
+use crate::search::Kept;
 
 /// A candidate as reported: rank, joints, costs, terms, refinement.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -23,6 +24,15 @@ pub struct CandidateReport {
     pub terms: Vec<TermValue>,
     /// The seed the candidate came from.
     pub seed: usize,
+    /// Why it was kept among the distinct candidates: the nearest one kept before it, in joint
+    /// space and camera pose (absent for the best, and for a best infeasible state).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kept: Option<Kept>,
+    /// The normalized slack the platform's tracking error (3σ noise plus bias, linearized) can
+    /// eat at this state; with `solver.prefer_margin`, candidates whose `min_slack` covers it
+    /// rank first.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slack_at_risk: Option<f64>,
     /// Refinement record (absent when not refined).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub refinement: Option<Refinement>,

@@ -15,6 +15,9 @@ mod trial;
 
 pub use crate::settings::SearchSettings;
 pub use coordinate::{SeedRun, coordinate_search};
-pub use multistart::{Candidate, SearchOutcome, SearchResult, SearchStats, search, seeds};
-pub use select::{distinct, normalized_distance};
+pub use multistart::{
+    Candidate, Escalation, EscalationReason, SearchOutcome, SearchResult, SearchStats, search,
+    search_excluding, seeds,
+};
+pub use select::{Kept, VIEW_DISTINCT_M, VIEW_DISTINCT_RAD, distinct, normalized_distance};
 pub use trial::Trial;

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::graph::{Cost, Objective, Terms};
 
-use super::{SeedRun, coordinate_search, distinct};
+use super::{Kept, SeedRun, coordinate_search, distinct, normalized_distance};
 use crate::robot::Chain;
 use crate::settings::SearchSettings;
 
@@ -25,9 +25,13 @@ pub struct Candidate {
     pub terms: Terms,
     /// The seed it came from.
     pub seed: usize,
+    /// Why it was kept among the distinct candidates (`None` before selection).
+    pub kept: Option<Kept>,
 }
 
 /// What the search found.
+// One value per target, moved a handful of times: boxing the larger variant buys nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum SearchOutcome {
     /// At least one feasible configuration: the best distinct ones, best first.
@@ -58,6 +62,36 @@ pub struct SearchStats {
     /// the counters then add up both.
     #[serde(default)]
     pub escalated: bool,
+    /// Which wider search ran and why (issue #14), when one did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub escalation: Option<Escalation>,
+}
+
+/// Why a wider search ran.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum EscalationReason {
+    /// No seed of the first search reached feasibility.
+    NoFeasibleView,
+    /// Every candidate of the first search failed planning (goal in collision, sight line
+    /// blocked, no path): the wider search excludes them.
+    PlanningFailed,
+}
+
+/// The wider search that ran (`solver.escalation_seeds`).
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+pub struct Escalation {
+    /// Why it ran.
+    pub reason: EscalationReason,
+    /// Seeds over the whole joint range added to the first search's.
+    pub extra_global_seeds: usize,
+    /// States excluded from its candidates (the failed ones, and any within `distinct_min`
+    /// of them).
+    pub excluded_states: usize,
+    /// Rounds run (`solver.escalation_rounds`); `extra_global_seeds` is the last one's.
+    pub rounds: usize,
 }
 
 /// The outcome with its counters.
@@ -94,6 +128,39 @@ pub fn seeds(chain: &Chain, centers: &[Vec<f64>], settings: &SearchSettings) -> 
         .collect()
 }
 
+/// One seed: the coarse objective first when there is one, then the full objective from
+/// where it ended if that is feasible there but not under the full one (issue #14: the
+/// collision term is paid only by seeds that end feasible and in collision).
+fn descend<O: Objective>(
+    graph: &O,
+    chain: &Chain,
+    q: &[f64],
+    settings: &SearchSettings,
+) -> SeedRun {
+    let Some(coarse) = graph.coarse() else {
+        return coordinate_search(graph, chain, q, settings);
+    };
+    let first = coordinate_search(coarse, chain, q, settings);
+    if !first.cost.feasible() {
+        return first;
+    }
+    let (cost, terms) = graph.evaluate_state(chain, &first.q);
+    if cost.feasible() {
+        return SeedRun {
+            cost,
+            terms,
+            evaluations: first.evaluations + 1,
+            ..first
+        };
+    }
+    let second = coordinate_search(graph, chain, &first.q, settings);
+    SeedRun {
+        updates: first.updates + second.updates,
+        evaluations: first.evaluations + second.evaluations + 1,
+        ..second
+    }
+}
+
 /// Runs the multistart search from seeds around `centers` (the first is the current state).
 pub fn search<O: Objective>(
     graph: &O,
@@ -101,11 +168,23 @@ pub fn search<O: Objective>(
     centers: &[Vec<f64>],
     settings: &SearchSettings,
 ) -> SearchResult {
+    search_excluding(graph, chain, centers, settings, &[])
+}
+
+/// [`search`], keeping no candidate within `distinct_min` of a state in `excluded` (states
+/// that already failed planning).
+pub fn search_excluding<O: Objective>(
+    graph: &O,
+    chain: &Chain,
+    centers: &[Vec<f64>],
+    settings: &SearchSettings,
+    excluded: &[Vec<f64>],
+) -> SearchResult {
     let started = Instant::now();
     let starts = seeds(chain, centers, settings);
     let runs: Vec<SeedRun> = starts
         .par_iter()
-        .map(|q| coordinate_search(graph, chain, q, settings))
+        .map(|q| descend(graph, chain, q, settings))
         .collect();
     let stats = SearchStats {
         seeds: runs.len(),
@@ -114,6 +193,7 @@ pub fn search<O: Objective>(
         updates: runs.iter().map(|r| u64::from(r.updates)).sum(),
         elapsed_s: started.elapsed().as_secs_f64(),
         escalated: false,
+        escalation: None,
     };
     let mut candidates: Vec<Candidate> = runs
         .into_iter()
@@ -123,17 +203,35 @@ pub fn search<O: Objective>(
             cost: run.cost,
             terms: run.terms,
             seed,
+            kept: None,
         })
         .collect();
     // Stable sort: ties keep seed order, so the ranking is deterministic.
     candidates.sort_by(|a, b| a.cost.lex_cmp(&b.cost));
     let outcome = match candidates.first() {
         Some(best) if best.cost.feasible() => {
+            let best = best.clone();
+            let range = graph.ranges();
             let feasible: Vec<Candidate> = candidates
                 .into_iter()
                 .filter(|c| c.cost.feasible())
+                .filter(|c| {
+                    excluded
+                        .iter()
+                        .all(|x| normalized_distance(x, &c.q, range) >= settings.distinct_min)
+                })
                 .collect();
-            SearchOutcome::Feasible(distinct(feasible, graph, settings))
+            if feasible.is_empty() {
+                // Every feasible state was excluded: the best is still the answer to "why not".
+                return SearchResult {
+                    outcome: SearchOutcome::NoFeasibleView {
+                        violated: vec!["excluded".to_owned()],
+                        best,
+                    },
+                    stats,
+                };
+            }
+            SearchOutcome::Feasible(distinct(feasible, graph, chain, settings))
         }
         Some(best) => SearchOutcome::NoFeasibleView {
             violated: graph.violated(&best.terms),
@@ -150,6 +248,7 @@ pub fn search<O: Objective>(
                     cost,
                     terms,
                     seed: 0,
+                    kept: None,
                 },
             }
         }

@@ -63,7 +63,7 @@ impl Default for BenchSettings {
             ik_restarts: 80,
             ik_time_budget_s: None,
             ik_tolerance: 1e-5,
-            oracle_seeds: 512,
+            oracle_seeds: 2048,
             cylrun_global_seeds: 8,
         }
     }

@@ -25,6 +25,18 @@ pub struct SearchSettings {
     pub global_seeds: usize,
     /// Beyond the paper: seeds of the wider search run when no seed is feasible (0: never).
     pub escalation_seeds: usize,
+    /// Beyond the paper: the goal state's collisions (scene, the target's tube, self-collision;
+    /// at the planner's padding) are a hard term, so candidates are collision-free by
+    /// construction (issue #14).
+    pub collision_aware: bool,
+    /// Rounds of escalation at most while no seed is feasible, each with 8× the seeds of the
+    /// one before.
+    pub escalation_rounds: usize,
+    /// Beyond the paper: candidates whose observation constraints hold with a margin at least
+    /// the platform's tracking noise can eat are ranked first (issue #14).
+    pub prefer_margin: bool,
+    /// Beyond the paper: kept candidates differ in camera pose too, not only in joint space.
+    pub distinct_views: bool,
 }
 
 impl Default for SearchSettings {
@@ -40,6 +52,10 @@ impl Default for SearchSettings {
             rng_seed: 1,
             global_seeds: 0,
             escalation_seeds: 256,
+            collision_aware: true,
+            escalation_rounds: 2,
+            prefer_margin: true,
+            distinct_views: true,
         }
     }
 }

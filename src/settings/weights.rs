@@ -38,6 +38,9 @@ pub struct HardWeights {
     /// Weight of the optional in-image term (`visibility_model: in_image`) on the squared view
     /// angle by which the bottom circle leaves the image, 1/rad².
     pub in_image: f64,
+    /// Weight of the collision term (`solver.collision_aware`) on the squared summed
+    /// penetration depth of the goal state, 1/m².
+    pub collision: f64,
 }
 
 impl Default for HardWeights {
@@ -50,6 +53,7 @@ impl Default for HardWeights {
             clearance: 25.0,
             acuity: 25.0,
             in_image: 1.0,
+            collision: 100.0,
         }
     }
 }
@@ -105,6 +109,7 @@ impl Weights {
             ("clearance", h.clearance),
             ("acuity", h.acuity),
             ("in_image", h.in_image),
+            ("collision", h.collision),
         ] {
             p.non_negative(format!("hard/{name}"), v, "a weight");
         }

@@ -23,7 +23,7 @@ fn generated_configurations_follow_the_protocol() {
     let m = bench_mission(500);
     let spec = m.bench.clone().expect("bench section");
     let camera = camera_fk(&m.robot.chain, &m.start, &m.robot.tip_from_camera);
-    let configs = generate(&spec, &camera, &m.robot.intrinsics);
+    let configs = generate(&spec, &camera, &m.robot.intrinsics, &mut |_| true).configurations;
     assert_eq!(configs.len(), 500);
     let k = &m.robot.intrinsics;
     let camera_from_base = camera.inverse();

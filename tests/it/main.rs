@@ -4,6 +4,7 @@ mod agent_limits;
 mod agents;
 mod architecture;
 mod bench;
+mod ceiling;
 mod common;
 mod dispatch;
 mod evidence;

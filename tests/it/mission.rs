@@ -149,6 +149,21 @@ fn a_target_behind_a_wall_is_a_planning_failure_and_the_other_is_still_reported(
             .iter()
             .all(|c| c.planning.status == PlanStatus::SightBlocked)
     );
+    // Before giving up, a wider search ran without the failed views, and the report says so.
+    let search = walled.search.as_ref().expect("search counters");
+    let escalation = search.escalation.as_ref().expect("escalation");
+    assert_eq!(escalation.reason, cylrun::search::EscalationReason::PlanningFailed);
+    assert!(escalation.excluded_states > 0);
+    assert!(
+        walled
+            .reason
+            .as_deref()
+            .is_some_and(|r| r.contains("a wider search without them found")),
+        "{:?}",
+        walled.reason
+    );
+    let ranks: Vec<usize> = walled.candidates.iter().map(|c| c.candidate.rank).collect();
+    assert_eq!(ranks, (1..=ranks.len()).collect::<Vec<_>>(), "ranks continue");
 }
 
 #[test]
@@ -156,8 +171,10 @@ fn a_best_candidate_in_collision_falls_through_to_the_next() {
     let mut m = mission("specs/astm_bottom_given.yaml");
     m.targets.truncate(1);
     m.survey = None;
-    // Without the clearance term the search does not see the intruder: only the planner does.
+    // Without the clearance and collision terms the search does not see the intruder: only the
+    // planner does (the paper's collision-blind search).
     m.targets[0].constraints.scene_clearance_min_m = None;
+    m.search.collision_aware = false;
     let task = &m.targets[0];
     let solution = solve_target(&m, task, task.known_target().expect("pose"), &m.start, None);
     let Solved::Candidates(candidates) = &solution.outcome else {
@@ -187,6 +204,47 @@ fn a_best_candidate_in_collision_falls_through_to_the_next() {
     let executed = t.executed.as_ref().expect("a later candidate was executed");
     assert!(executed.rank >= 2);
     assert_eq!(t.outcome, Outcome::Success);
+}
+
+#[test]
+fn the_collision_aware_search_steers_every_candidate_clear_of_the_intruder() {
+    let mut m = mission("specs/astm_bottom_given.yaml");
+    m.targets.truncate(1);
+    m.survey = None;
+    m.targets[0].constraints.scene_clearance_min_m = None;
+    let task = &m.targets[0];
+    let blind = {
+        let mut b = m.clone();
+        b.search.collision_aware = false;
+        solve_target(&b, task, task.known_target().expect("pose"), &m.start, None)
+    };
+    let Solved::Candidates(candidates) = &blind.outcome else {
+        panic!("feasible");
+    };
+    // The same 1 cm ball at the fingers of the collision-blind search's best candidate.
+    let tip = cylrun::robot::fk_tip(&m.robot.chain, &candidates[0].candidate.q);
+    let fingers = tip.transform_point(&Point3::new(0.0, 0.0, 0.1)).coords;
+    m.platform.scene.push(Obstacle {
+        name: "intruder".to_owned(),
+        base_from_shape: Iso::translation(fingers.x, fingers.y, fingers.z),
+        geometry: Geometry::Sphere { radius_m: 0.01 },
+    });
+    let dir = scratch("it-collision-aware");
+    let mut executor = agent(&m);
+    let report = run_in_process(&m, &mut executor, &dir);
+    let t = &report.targets[0];
+    assert_eq!(t.outcome, Outcome::Success);
+    // No candidate's goal is in collision: the search saw the intruder, the first one planned.
+    assert_eq!(t.executed.as_ref().map(|e| e.rank), Some(1));
+    for c in &t.candidates {
+        assert_ne!(c.planning.status, PlanStatus::GoalInCollision);
+        let collision = c.candidate.terms.iter().find(|r| r.name == "collision");
+        assert_eq!(
+            collision.map(|r| r.value),
+            Some(0.0),
+            "the collision term is reported"
+        );
+    }
 }
 
 /// Re-checks a trajectory with a world at a tenth of the planner's resolution.

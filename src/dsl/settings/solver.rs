@@ -28,6 +28,20 @@ pub struct SolverSpec {
     /// seeds over the whole joint range before reporting `no_feasible_view` (0: never). Costs
     /// time only on targets the first search cannot solve.
     pub escalation_seeds: u32,
+    /// Rounds of escalation at most while no seed is feasible: the first adds
+    /// `escalation_seeds`, each next one 8× the seeds of the one before (1: one round).
+    pub escalation_rounds: u32,
+    /// Beyond the paper: the goal state's collisions (robot vs scene, vs the target's own tube,
+    /// self-collision with the matrix applied; at the planner's padding) are a hard term, the
+    /// summed penetration depth, so candidates are collision-free by construction (false: the
+    /// paper's collision-blind search, collisions left to the planner).
+    pub collision_aware: bool,
+    /// Beyond the paper: rank first the candidates whose observation constraints hold with a
+    /// margin at least what the platform's tracking noise (`execution.noise_std`, 3σ) can eat.
+    pub prefer_margin: bool,
+    /// Beyond the paper: kept candidates must differ in camera pose too (5 mm or 5°), not only
+    /// in joint space (`distinct_min`): two wrist flips of one view are one view.
+    pub distinct_views: bool,
     /// Largest number of coordinate updates (one joint tried at `q ± Δ e_i`) per seed.
     pub max_updates: u32,
     /// Initial step Δ.
@@ -60,6 +74,10 @@ impl Default for SolverSpec {
             seed_around: Vec::new(),
             global_seeds: s.global_seeds as u32,
             escalation_seeds: s.escalation_seeds as u32,
+            collision_aware: s.collision_aware,
+            escalation_rounds: s.escalation_rounds as u32,
+            prefer_margin: s.prefer_margin,
+            distinct_views: s.distinct_views,
             max_updates: s.max_updates,
             step_initial: Angle(s.step_initial),
             step_min: Angle(s.step_min),
