@@ -15,6 +15,9 @@ use super::strategies::Strategy;
 use super::trial::{Stage, TrialRecord};
 use crate::report::write_atomic;
 
+/// The median viewpoint-stage time cylrun's row is held to, ms (issue #14).
+pub const VIEWPOINT_BUDGET_MS: f64 = 3.0;
+
 /// Depth bin edges, m.
 pub const DEPTH_EDGES: [f64; 3] = [0.5, 0.6, 0.7];
 /// Tilt bin edges, deg.
@@ -110,6 +113,18 @@ pub fn markdown(rows: &[Row], records: &[TrialRecord], n: usize) -> String {
             s(&r.viewpoint_ms),
             s(&r.plan_ms),
             s(&r.total_ms)
+        );
+    }
+    if let Some(r) = rows.iter().find(|r| r.strategy == Strategy::Cylrun) {
+        let within = if r.viewpoint_ms.median <= VIEWPOINT_BUDGET_MS {
+            "within"
+        } else {
+            "over"
+        };
+        let _ = writeln!(
+            out,
+            "\ncylrun's viewpoint stage: median {:.2} ms per target, {within} the {VIEWPOINT_BUDGET_MS} ms budget (per-target latency is `--jobs 1`: each search then has every core).",
+            r.viewpoint_ms.median
         );
     }
     let has_bins = records.iter().any(|r| r.depth_m.is_some());

@@ -152,7 +152,10 @@ fn a_target_behind_a_wall_is_a_planning_failure_and_the_other_is_still_reported(
     // Before giving up, a wider search ran without the failed views, and the report says so.
     let search = walled.search.as_ref().expect("search counters");
     let escalation = search.escalation.as_ref().expect("escalation");
-    assert_eq!(escalation.reason, cylrun::search::EscalationReason::PlanningFailed);
+    assert_eq!(
+        escalation.reason,
+        cylrun::search::EscalationReason::PlanningFailed
+    );
     assert!(escalation.excluded_states > 0);
     assert!(
         walled
@@ -163,7 +166,11 @@ fn a_target_behind_a_wall_is_a_planning_failure_and_the_other_is_still_reported(
         walled.reason
     );
     let ranks: Vec<usize> = walled.candidates.iter().map(|c| c.candidate.rank).collect();
-    assert_eq!(ranks, (1..=ranks.len()).collect::<Vec<_>>(), "ranks continue");
+    assert_eq!(
+        ranks,
+        (1..=ranks.len()).collect::<Vec<_>>(),
+        "ranks continue"
+    );
 }
 
 #[test]
