@@ -207,18 +207,6 @@ pub fn run_trial(
         let attempts = plan_candidates(&problem, &goals[offset..]);
         record.plan_s += plan_started.elapsed().as_secs_f64();
         let Some((rank, path)) = attempts.chosen else {
-            let escalate = strategy == Strategy::Cylrun
-                && !record.escalated
-                && mission.search.escalation_seeds > 0;
-            if escalate {
-                let again = Instant::now();
-                record.escalated = true;
-                goals = propose_again(ctx, &task, &target, &world, &goals);
-                record.viewpoint_s += again.elapsed().as_secs_f64();
-                record.candidates += goals.len();
-                offset = 0;
-                continue;
-            }
             if record.executed_rank.is_none() {
                 let free = attempts
                     .records
@@ -230,7 +218,20 @@ pub fn run_trial(
                     Stage::AllInCollision
                 };
             }
-            break;
+            let escalate = strategy == Strategy::Cylrun
+                && !record.escalated
+                && mission.search.escalation_seeds > 0;
+            if !escalate {
+                break;
+            }
+            // The stage stays the first round's if the wider search finds nothing new.
+            let again = Instant::now();
+            record.escalated = true;
+            goals = propose_again(ctx, &task, &target, &world, &goals);
+            record.viewpoint_s += again.elapsed().as_secs_f64();
+            record.candidates += goals.len();
+            offset = 0;
+            continue;
         };
         let rank = offset + rank;
         let execute_started = Instant::now();

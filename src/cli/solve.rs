@@ -115,6 +115,14 @@ fn print_table(r: &TargetReport) {
     if !r.violated.is_empty() {
         println!("  violated: {}", r.violated.join(", "));
     }
+    if let Some(e) = &r.search.escalation {
+        println!(
+            "  escalated ({}): {} round(s), +{} global seeds in the last",
+            e.reason.name(),
+            e.rounds,
+            e.extra_global_seeds
+        );
+    }
     let rows: Vec<&CandidateReport> = r
         .candidates
         .iter()

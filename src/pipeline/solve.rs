@@ -94,27 +94,16 @@ pub fn solve_target(
     q_current: &[f64],
     world: Option<Arc<CollisionWorld>>,
 ) -> Solution {
-    solve(mission, task, target, q_current, world, &[])
-}
-
-/// The wider search after every candidate in `failed` failed planning (issue #14): the
-/// escalation seeds run at once (reason `planning_failed`), and no candidate within
-/// `distinct_min` of a failed state is kept.
-pub fn solve_excluding(
-    mission: &Mission,
-    task: &TargetTask,
-    target: Target,
-    q_current: &[f64],
-    world: Option<Arc<CollisionWorld>>,
-    failed: &[Vec<f64>],
-) -> Solution {
-    solve(mission, task, target, q_current, world, failed)
+    solve_excluding(mission, task, target, q_current, world, &[])
 }
 
 /// How many times more seeds each escalation round has than the one before.
 pub const ESCALATION_GROWTH: usize = 8;
 
-fn solve(
+/// [`solve_target`] with the states in `failed` excluded. With some excluded (every candidate
+/// of a first search failed planning, issue #14) the escalation seeds run at once (reason
+/// `planning_failed`) and no candidate within `distinct_min` of a failed state is kept.
+pub fn solve_excluding(
     mission: &Mission,
     task: &TargetTask,
     target: Target,

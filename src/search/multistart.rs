@@ -80,6 +80,16 @@ pub enum EscalationReason {
     PlanningFailed,
 }
 
+impl EscalationReason {
+    /// The snake_case name, as in the report.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::NoFeasibleView => "no_feasible_view",
+            Self::PlanningFailed => "planning_failed",
+        }
+    }
+}
+
 /// The wider search that ran (`solver.escalation_seeds`).
 #[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Escalation {

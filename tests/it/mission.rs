@@ -173,6 +173,17 @@ fn a_target_behind_a_wall_is_a_planning_failure_and_the_other_is_still_reported(
     );
 }
 
+/// A 1 cm ball, `intruder`, at the gripper fingers of the arm at `q`.
+fn add_intruder(m: &mut Mission, q: &[f64]) {
+    let tip = cylrun::robot::fk_tip(&m.robot.chain, q);
+    let fingers = tip.transform_point(&Point3::new(0.0, 0.0, 0.1)).coords;
+    m.platform.scene.push(Obstacle {
+        name: "intruder".to_owned(),
+        base_from_shape: Iso::translation(fingers.x, fingers.y, fingers.z),
+        geometry: Geometry::Sphere { radius_m: 0.01 },
+    });
+}
+
 #[test]
 fn a_best_candidate_in_collision_falls_through_to_the_next() {
     let mut m = mission("specs/astm_bottom_given.yaml");
@@ -189,13 +200,7 @@ fn a_best_candidate_in_collision_falls_through_to_the_next() {
     };
     assert!(candidates.len() >= 2);
     // A 1 cm ball at the gripper fingers of the best candidate only.
-    let tip = cylrun::robot::fk_tip(&m.robot.chain, &candidates[0].candidate.q);
-    let fingers = tip.transform_point(&Point3::new(0.0, 0.0, 0.1)).coords;
-    m.platform.scene.push(Obstacle {
-        name: "intruder".to_owned(),
-        base_from_shape: Iso::translation(fingers.x, fingers.y, fingers.z),
-        geometry: Geometry::Sphere { radius_m: 0.01 },
-    });
+    add_intruder(&mut m, &candidates[0].candidate.q);
     let dir = scratch("it-fallthrough");
     let mut executor = agent(&m);
     let report = run_in_process(&m, &mut executor, &dir);
@@ -229,13 +234,7 @@ fn the_collision_aware_search_steers_every_candidate_clear_of_the_intruder() {
         panic!("feasible");
     };
     // The same 1 cm ball at the fingers of the collision-blind search's best candidate.
-    let tip = cylrun::robot::fk_tip(&m.robot.chain, &candidates[0].candidate.q);
-    let fingers = tip.transform_point(&Point3::new(0.0, 0.0, 0.1)).coords;
-    m.platform.scene.push(Obstacle {
-        name: "intruder".to_owned(),
-        base_from_shape: Iso::translation(fingers.x, fingers.y, fingers.z),
-        geometry: Geometry::Sphere { radius_m: 0.01 },
-    });
+    add_intruder(&mut m, &candidates[0].candidate.q);
     let dir = scratch("it-collision-aware");
     let mut executor = agent(&m);
     let report = run_in_process(&m, &mut executor, &dir);
