@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use super::MessageFormat;
-use super::{agent, agents, bench_fleet, driver, perceive};
+use super::{agent, agents, bench_fleet, bench_perception, driver, perceive};
 
 /// cylrun: inspect the bottom of cylindrical cavities with an eye-in-hand camera.
 ///
@@ -92,24 +92,7 @@ pub enum Command {
         visibility_model: Option<crate::settings::VisibilityModel>,
     },
     /// Measure perception against ground truth on rendered views with degraded masks.
-    BenchPerception {
-        /// Views to render.
-        #[arg(long, default_value_t = 140)]
-        n: usize,
-        /// Seed of the views.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Output folder.
-        #[arg(long, default_value = "reports/bench_perception")]
-        out: PathBuf,
-        /// Worker threads (default: the machine's cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Settings of the `cylrun` method (YAML, a mission's `perception` section), to measure
-        /// your own; cylrun's defaults otherwise.
-        #[arg(long)]
-        settings: Option<PathBuf>,
-    },
+    BenchPerception(bench_perception::BenchPerceptionArgs),
     /// Measure dispatch through one router: N simulated agents, M runners, plans per second.
     BenchFleet(bench_fleet::BenchFleetArgs),
     /// Render the simulated camera's view of a target at a posture (image, masks, truth).

@@ -1,47 +1,113 @@
 //! `cylrun bench-perception`: the RGB front end against ground truth on rendered views with
-//! realistic mask degradations, against a naive baseline and the paper's formulas.
+//! realistic mask degradations, against a naive baseline and the paper's formulas, through the
+//! camera's sensor and response curve.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
 
 use super::{Exit, Failure};
-use crate::bench::perception::{markdown, rows, run_perception_bench};
+use crate::bench::perception::{
+    Degradation, PerceptionRun, camera_line, headline, markdown, rows, run_perception_bench,
+};
 use crate::report::write_atomic;
 use crate::robot::Intrinsics;
 
-/// Runs `n` views from `seed` and writes the tables and records to `out`.
-pub fn run(
-    n: usize,
-    seed: u64,
-    out: &Path,
-    jobs: Option<usize>,
-    settings: Option<&Path>,
-) -> Result<Exit, Failure> {
-    if n == 0 {
+/// Arguments of `cylrun bench-perception`.
+#[derive(Debug, Args)]
+pub struct BenchPerceptionArgs {
+    /// Views to render.
+    #[arg(long, default_value_t = 140)]
+    pub n: usize,
+    /// Seed of the views.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output folder.
+    #[arg(long, default_value = "reports/bench_perception")]
+    pub out: PathBuf,
+    /// Worker threads (default: the machine's cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Settings of the `cylrun` method (YAML, a mission's `perception` section), to measure
+    /// your own; cylrun's defaults otherwise.
+    #[arg(long)]
+    pub settings: Option<PathBuf>,
+    /// The camera (YAML intrinsics with its `response` and `sensor`, as `cylrun perceive
+    /// --camera` takes); a D435i colour stream with an sRGB response otherwise.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// Only these degradations, in turn (comma-separated: clean, eroded, dilated, leak,
+    /// holes, occluded, specular); every one otherwise.
+    #[arg(long, value_delimiter = ',')]
+    pub degradation: Vec<String>,
+}
+
+fn degradations(names: &[String]) -> Result<Vec<Degradation>, Failure> {
+    names
+        .iter()
+        .map(|name| {
+            serde_json::from_value(serde_json::Value::String(name.clone())).map_err(|_| {
+                let known: Vec<String> = Degradation::ALL
+                    .iter()
+                    .map(|d| {
+                        serde_json::to_string(d)
+                            .unwrap_or_default()
+                            .replace('"', "")
+                    })
+                    .collect();
+                Failure::Input(format!(
+                    "--degradation `{name}` is not one of {}",
+                    known.join(", ")
+                ))
+            })
+        })
+        .collect()
+}
+
+fn camera(path: Option<&Path>) -> Result<Intrinsics, Failure> {
+    path.map_or(Ok(Intrinsics::default()), super::perceive::read_camera)
+}
+
+/// Runs the benchmark and writes the tables and records to `args.out`.
+pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
+    if args.n == 0 {
         return Err(Failure::Input("--n must be at least 1".to_owned()));
     }
-    let settings = super::perceive::read_settings(settings)?;
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let k = Intrinsics::default();
-    let counter = super::progress::Counter::new(n as u64, "views");
+    let settings = super::perceive::read_settings(args.settings.as_deref())?;
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let k = camera(args.camera.as_deref())?;
+    let degradations = degradations(&args.degradation)?;
+    let run = PerceptionRun {
+        n: args.n,
+        seed: args.seed,
+        camera: &k,
+        degradations: &degradations,
+    };
+    let counter = super::progress::Counter::new(args.n as u64, "views");
     let tick = || counter.tick();
-    let bench = run_perception_bench(n, seed, &k, jobs, &settings, &tick)?;
+    let bench = run_perception_bench(&run, jobs, &settings, &tick)?;
     counter.finish();
-    let text = markdown(&bench.records, n, seed);
+    let text = markdown(&bench.records, &run);
     print!("{text}");
     let (by_tilt, by_degradation) = rows(&bench.records);
     let json = serde_json::json!({
         "cylrun_version": env!("CARGO_PKG_VERSION"),
-        "views": n,
-        "seed": seed,
+        "views": args.n,
+        "seed": args.seed,
         "camera": k,
+        "image_formation": camera_line(&run),
         "jobs": jobs,
         "cylrun_settings": settings,
         "wall_s": bench.wall_s,
+        "headline": headline(&bench.records),
         "by_tilt": by_tilt,
         "by_degradation": by_degradation,
         "view_list": bench.views,
         "records": bench.records,
     });
+    let out = &args.out;
     let write = || -> std::io::Result<()> {
         write_atomic(&out.join("bench_perception.md"), text.as_bytes())?;
         let bytes = serde_json::to_vec_pretty(&json).map_err(std::io::Error::other)?;
@@ -49,7 +115,8 @@ pub fn run(
     };
     write().map_err(|e| Failure::write(out, e))?;
     eprintln!(
-        "{n} views in {:.1} s on {jobs} threads; wrote {}/bench_perception.{{md,json}}",
+        "{} views in {:.1} s on {jobs} threads; wrote {}/bench_perception.{{md,json}}",
+        args.n,
         bench.wall_s,
         out.display()
     );

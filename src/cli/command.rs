@@ -59,16 +59,7 @@ fn command(cli: Cli) -> Result<Exit, Failure> {
         (Some(Command::Piper(PiperCommand::Bench(args))), _) => driver::bench(&args),
         (Some(Command::BenchFleet(args)), _) => bench_fleet::run(&args),
         (Some(Command::Perceive(args)), _) => perceive::run(&args),
-        (
-            Some(Command::BenchPerception {
-                n,
-                seed,
-                out,
-                jobs,
-                settings,
-            }),
-            _,
-        ) => bench_perception::run(n, seed, &out, jobs, settings.as_deref()),
+        (Some(Command::BenchPerception(args)), _) => bench_perception::run(&args),
         (
             Some(Command::Render {
                 spec,

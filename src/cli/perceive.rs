@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 
 use super::{Exit, Failure};
 use crate::dsl::Length;
-use crate::perceive::{Estimate, Inputs, band_overlay, estimate_overlay, find_rim, perceive};
+use crate::perceive::{
+    Estimate, Inputs, band_overlay, estimate_overlay, find_rim, luminance, perceive,
+};
 use crate::robot::Intrinsics;
 use crate::settings::PerceptionSettings;
 
@@ -61,14 +63,24 @@ pub(super) fn read_settings(path: Option<&Path>) -> Result<PerceptionSettings, F
     }
 }
 
-fn check_camera(k: &Intrinsics, path: &Path) -> Result<(), Failure> {
-    if !k.validate().into_vec().is_empty() {
-        return Err(Failure::Input(format!(
-            "the camera `{}` needs a nonzero size and finite, positive focal lengths",
-            path.display()
-        )));
+/// A camera file (YAML intrinsics), checked: every problem is named with its field.
+pub(super) fn read_camera(path: &Path) -> Result<Intrinsics, Failure> {
+    let k: Intrinsics = read_yaml(path, "camera")?;
+    let problems: Vec<String> = k
+        .validate()
+        .into_vec()
+        .into_iter()
+        .map(|p| format!("{}: {} (expected {})", p.field, p.message, p.expected))
+        .collect();
+    if problems.is_empty() {
+        Ok(k)
+    } else {
+        Err(Failure::Input(format!(
+            "the camera `{}` cannot work: {}",
+            path.display(),
+            problems.join("; ")
+        )))
     }
-    Ok(())
 }
 
 fn print_human(e: &Estimate) {
@@ -123,13 +135,14 @@ fn write_debug(
     dir: &Path,
     inputs: &Inputs,
     estimate: Option<&Estimate>,
+    k: &Intrinsics,
     s: &PerceptionSettings,
     ratio: f64,
 ) -> Result<Vec<PathBuf>, Failure> {
     std::fs::create_dir_all(dir).map_err(|e| Failure::write(dir, e))?;
     let mut written = Vec::new();
-    let gray = image::DynamicImage::ImageRgb8(inputs.rgb.clone()).to_luma8();
-    if let Some(rim) = find_rim(&gray, &inputs.opening, &inputs.body, s, ratio) {
+    let image = luminance(&inputs.rgb, k.response);
+    if let Some(rim) = find_rim(&image, &inputs.opening, &inputs.body, s, ratio) {
         let path = dir.join("band.png");
         band_overlay(inputs, &rim, s)
             .save(&path)
@@ -149,8 +162,7 @@ fn write_debug(
 /// Runs `cylrun perceive`.
 pub fn run(args: &PerceiveArgs) -> Result<Exit, Failure> {
     let setup = || -> Result<(Intrinsics, PerceptionSettings), Failure> {
-        let k: Intrinsics = read_yaml(&args.camera, "camera")?;
-        check_camera(&k, &args.camera)?;
+        let k = read_camera(&args.camera)?;
         let s = read_settings(args.settings.as_deref())?;
         let d = args.diameter.si();
         if d <= 0.0 {
@@ -185,7 +197,7 @@ pub fn run(args: &PerceiveArgs) -> Result<Exit, Failure> {
     let ratio = args.outer_diameter.map_or(1.2, |o| o.si() / d);
     let result = perceive(&inputs, &k, d, ratio, &s);
     if let Some(dir) = &args.debug {
-        match write_debug(dir, &inputs, result.as_ref().ok(), &s, ratio) {
+        match write_debug(dir, &inputs, result.as_ref().ok(), &k, &s, ratio) {
             Ok(paths) => {
                 for p in paths {
                     eprintln!("wrote {}", p.display());

@@ -134,7 +134,7 @@ pub fn check_capture(
     }
     state("joints_rad", &result.joints_rad, chain)?;
     if let Some(got) = result.intrinsics
-        && got != *camera
+        && !got.same_stream(camera)
     {
         return Err(ReplyError::Intrinsics {
             got: Box::new(got),

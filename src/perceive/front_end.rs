@@ -4,7 +4,8 @@ use serde::{Deserialize, Serialize};
 
 use super::{
     Ellipse, EllipseGeometry, Inputs, MIN_RIM_EDGES, Pose, binary, body, body_cues,
-    conic_hypotheses, ellipse_geometry, find_rim, fit_ellipse, hypotheses, image_axis, side_lines,
+    conic_hypotheses, ellipse_geometry, find_rim, fit_ellipse, hypotheses, image_axis, luminance,
+    side_lines,
 };
 use crate::robot::Intrinsics;
 use crate::settings::{PerceptionSettings, PoseModel};
@@ -222,8 +223,8 @@ pub fn perceive(
     s: &PerceptionSettings,
 ) -> Result<Estimate, Failure> {
     inputs.check()?;
-    let gray = inputs.gray();
-    let rim = find_rim(&gray, &inputs.opening, &inputs.body, s, outer_over_inner)
+    let image = luminance(&inputs.rgb, k.response);
+    let rim = find_rim(&image, &inputs.opening, &inputs.body, s, outer_over_inner)
         .ok_or(Failure::NoEllipse)?;
     if rim.score < s.min_score {
         return Err(Failure::NoEllipse);

@@ -52,11 +52,6 @@ impl Inputs {
         Ok(inputs)
     }
 
-    /// The image in grey levels.
-    pub fn gray(&self) -> GrayImage {
-        image::DynamicImage::ImageRgb8(self.rgb.clone()).to_luma8()
-    }
-
     /// Checks sizes and masks.
     ///
     /// # Errors

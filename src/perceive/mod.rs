@@ -2,7 +2,8 @@
 //! body and opening masks of any segmenter to the opening centre `p_o^C` and the inward axis
 //! `a^C` in the camera frame.
 //!
-//! Steps, as in the paper: the rim band (eq:rim_band); Canny edges in it; arcs and
+//! Steps, as in the paper: the rim band (eq:rim_band); Canny edges in it, on the image decoded
+//! to linear intensity through the camera's response curve ([`edges`]); arcs and
 //! arc-supported ellipse hypotheses, ranked, the best inlier set refitted by direct least
 //! squares ([`rim`]); eq:ellipse_geometry; two bounded centre corrections and their 3-D
 //! hypotheses (eq:center_candidates_2d, eq:center_candidates_3d, eq:axis_candidates, [`pose`]);
@@ -12,6 +13,7 @@
 
 mod body;
 mod bottom;
+mod edges;
 mod ellipse;
 mod front_end;
 mod input;
@@ -23,6 +25,7 @@ mod score;
 
 pub use body::{Body, Line, body, body_cues, side_lines};
 pub use bottom::{BottomFit, BottomPrior, axis_from_bottom};
+pub use edges::{Luminance, luminance, subpixel, to_gray};
 pub use ellipse::{Conic, Ellipse, fit_ellipse};
 pub use front_end::{Cue, Estimate, Failure, Scored, perceive, perceive_naive};
 pub use input::Inputs;

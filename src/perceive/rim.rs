@@ -6,6 +6,7 @@ use image::{GrayImage, Luma};
 use imageproc::distance_transform::Norm;
 use imageproc::morphology::{dilate, erode};
 
+use super::edges::{Luminance, subpixel, to_gray, unbend};
 use super::ellipse::{Conic, Ellipse, fit_ellipse};
 use super::mask::{fill_holes, mask_stats, refine_mask, rim_band};
 use super::score::{Frame, Scorer};
@@ -33,53 +34,6 @@ pub struct Rim {
 
 /// Edge points the rim needs before the mask boundary stands in for them.
 pub const MIN_RIM_EDGES: usize = 6;
-
-/// Moves each edge pixel to the sub-pixel maximum of the gradient magnitude along the gradient
-/// (a parabola through three samples), on the image smoothed with σ = 1 px: the fit then sees
-/// the edge's position, not which of the two pixels of a step Canny kept.
-fn subpixel(gray: &GrayImage, points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let smooth = imageproc::filter::gaussian_blur_f32(gray, 1.0);
-    let gx = imageproc::gradients::horizontal_sobel(&smooth);
-    let gy = imageproc::gradients::vertical_sobel(&smooth);
-    let (w, h) = (gray.width() as i64, gray.height() as i64);
-    let magnitude = |x: i64, y: i64| {
-        let (x, y) = (x.clamp(0, w - 1) as u32, y.clamp(0, h - 1) as u32);
-        f64::from(gx.get_pixel(x, y).0[0]).hypot(f64::from(gy.get_pixel(x, y).0[0]))
-    };
-    let bilinear = |x: f64, y: f64| {
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let (x0, y0) = (x0 as i64, y0 as i64);
-        (1.0 - fy) * ((1.0 - fx) * magnitude(x0, y0) + fx * magnitude(x0 + 1, y0))
-            + fy * ((1.0 - fx) * magnitude(x0, y0 + 1) + fx * magnitude(x0 + 1, y0 + 1))
-    };
-    points
-        .iter()
-        .map(|&(x, y)| {
-            let (px, py) = (x as u32, y as u32);
-            let g = (
-                f64::from(gx.get_pixel(px, py).0[0]),
-                f64::from(gy.get_pixel(px, py).0[0]),
-            );
-            let norm = g.0.hypot(g.1);
-            if norm < 1e-9 {
-                return (x, y);
-            }
-            let n = (g.0 / norm, g.1 / norm);
-            let (m0, minus, plus) = (
-                magnitude(x as i64, y as i64),
-                bilinear(x - n.0, y - n.1),
-                bilinear(x + n.0, y + n.1),
-            );
-            let curvature = minus - 2.0 * m0 + plus;
-            if curvature >= -1e-9 {
-                return (x, y);
-            }
-            let delta = (0.5 * (minus - plus) / curvature).clamp(-0.5, 0.5);
-            (x + delta * n.0, y + delta * n.1)
-        })
-        .collect()
-}
 
 /// Keeps, per direction about the mask centre, the outermost edge point: everything seen through
 /// the aperture lies inside the lip's image, so edges inside it (the inner wall's shading, the
@@ -163,11 +117,12 @@ fn lip_inside(
 /// smoothing of the edge detector.
 const CROP_MARGIN_PX: u32 = 24;
 
-/// Finds the rim ellipse in `gray` with the opening mask `mask` and the body mask `body`
+/// Finds the rim ellipse in the linear intensity `image` with the opening mask `mask` and the
+/// body mask `body`
 /// (`outer_over_inner`: the wall's outer/inner diameter ratio; 1 when unknown). Works on the
 /// crop around the tube.
 pub fn find_rim(
-    gray: &GrayImage,
+    image: &Luminance,
     mask: &GrayImage,
     body: &GrayImage,
     s: &PerceptionSettings,
@@ -178,7 +133,7 @@ pub fn find_rim(
     });
     let frame = Frame::around(&union, CROP_MARGIN_PX)?;
     let mut rim = find_rim_in(
-        &frame.crop(gray),
+        &frame.crop(image),
         &frame.crop(mask),
         &frame.crop(body),
         frame,
@@ -195,7 +150,7 @@ pub fn find_rim(
 }
 
 fn find_rim_in(
-    gray: &GrayImage,
+    image: &Luminance,
     mask: &GrayImage,
     body: &GrayImage,
     frame: Frame,
@@ -214,7 +169,8 @@ fn find_rim_in(
         (0.06 * diameter).round().clamp(3.0, 12.0) as u8
     };
     let band = rim_band(&refined, band_px);
-    let canny = imageproc::edges::canny(gray, s.canny_low, s.canny_high.max(s.canny_low));
+    let gray = to_gray(image);
+    let canny = imageproc::edges::canny(&gray, s.canny_low, s.canny_high.max(s.canny_low));
     let mut edges = GrayImage::new(gray.width(), gray.height());
     let mut points: Vec<(f64, f64)> = Vec::new();
     for (x, y, p) in canny.enumerate_pixels() {
@@ -223,10 +179,11 @@ fn find_rim_in(
             points.push((f64::from(x), f64::from(y)));
         }
     }
-    let mut all_points = if s.edge_refinements {
-        subpixel(gray, &points)
+    let (mut all_points, width2_px2) = if s.edge_refinements {
+        let located = subpixel(image, &points);
+        (located.points, located.width2_px2)
     } else {
-        points
+        (points, 0.0)
     };
     // Occlusion-aware: edges next to pixels outside the body are an occluder's (or a leak's),
     // and a direction in which the opening mask itself ends at such pixels has its rim hidden.
@@ -335,7 +292,13 @@ fn find_rim_in(
         None => (e, score),
     };
     let (ellipse, score) = if s.edge_refinements {
-        lip_inside(&scorer, &all_points, ellipse, score, outer_over_inner)
+        let (e, score) = lip_inside(&scorer, &all_points, ellipse, score, outer_over_inner);
+        let e = if from_mask_boundary {
+            e
+        } else {
+            unbend(&e, width2_px2)
+        };
+        (e, score)
     } else {
         (ellipse, score)
     };

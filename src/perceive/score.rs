@@ -54,7 +54,10 @@ impl Frame {
         })
     }
 
-    pub(super) fn crop(&self, image: &GrayImage) -> GrayImage {
+    pub(super) fn crop<P: image::Pixel + 'static>(
+        &self,
+        image: &image::ImageBuffer<P, Vec<P::Subpixel>>,
+    ) -> image::ImageBuffer<P, Vec<P::Subpixel>> {
         let (w, h) = (self.x1 - self.x0, self.y1 - self.y0);
         image::imageops::crop_imm(image, self.x0, self.y0, w, h).to_image()
     }

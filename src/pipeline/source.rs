@@ -10,7 +10,9 @@ use nalgebra::{Unit, Vector3};
 use crate::dispatch::{CaptureResult, DecodeError, DispatchFailure};
 use crate::mission::{Mission, TargetTask};
 use crate::observe::{Target, camera_fk, target_transform};
-use crate::perceive::{BottomPrior, Failure, Inputs, axis_from_bottom, perceive};
+use crate::perceive::{
+    BottomPrior, Failure, Inputs, axis_from_bottom, luminance, perceive, to_gray,
+};
 use crate::report::PerceptionRecord;
 
 /// Why a task has no target to visit.
@@ -110,7 +112,13 @@ fn perceive_at(
                 radius: r,
                 length: task.cavity.length,
             };
-            match axis_from_bottom(&i.gray(), &i.opening, &bottom, k, s) {
+            match axis_from_bottom(
+                &to_gray(&luminance(&i.rgb, k.response)),
+                &i.opening,
+                &bottom,
+                k,
+                s,
+            ) {
                 Some(fit) => {
                     e.axis_camera = fit.axis_camera;
                     record.bottom = Some(fit);

@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::settings::Problems;
+use crate::settings::{ProblemKind, Problems};
 
 /// Pinhole intrinsics of the colour stream (a platform's or a mission's `camera:`, a
 /// `--camera` file, the report's `robot.camera`).
@@ -22,7 +22,84 @@ pub struct Intrinsics {
     pub cx: f64,
     /// Principal point y, px.
     pub cy: f64,
+    /// How the camera turns linear intensity into grey levels; perception decodes with it
+    /// before it locates edges, and the simulated camera encodes with it.
+    #[serde(default)]
+    pub response: Response,
+    /// How the simulated camera forms an image (a real camera ignores it).
+    #[serde(default)]
+    pub sensor: Sensor,
 }
+
+/// A camera's response curve: grey level `v` (0–255) of linear intensity `l` (0–1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Response {
+    /// The sRGB curve (IEC 61966-2-1), what colour cameras such as the D435i deliver.
+    #[default]
+    Srgb,
+    /// Grey levels proportional to intensity (a raw or linearized stream).
+    Linear,
+    /// A power law `v = 255 l^(1/γ)`, given as `{ gamma: 2.2 }`.
+    Gamma(f64),
+}
+
+impl Response {
+    /// Linear intensity (0–1) of a grey level (0–1).
+    pub fn decode(self, v: f64) -> f64 {
+        let v = v.clamp(0.0, 1.0);
+        match self {
+            Self::Srgb if v <= 0.04045 => v / 12.92,
+            Self::Srgb => ((v + 0.055) / 1.055).powf(2.4),
+            Self::Linear => v,
+            Self::Gamma(g) => v.powf(g),
+        }
+    }
+
+    /// Grey level (0–1) of a linear intensity (0–1): the inverse of [`Response::decode`].
+    pub fn encode(self, l: f64) -> f64 {
+        let l = l.clamp(0.0, 1.0);
+        match self {
+            Self::Srgb if l <= 0.0031308 => l * 12.92,
+            Self::Srgb => 1.055 * l.powf(1.0 / 2.4) - 0.055,
+            Self::Linear => l,
+            Self::Gamma(g) => l.powf(1.0 / g),
+        }
+    }
+
+    /// The decoding table of 8-bit grey levels: linear intensity on the same 0–255 scale.
+    pub fn decode_table(self) -> [f32; 256] {
+        std::array::from_fn(|v| (255.0 * self.decode(v as f64 / 255.0)) as f32)
+    }
+}
+
+/// The image formation of the simulated camera: what turns its ray-traced radiance into what a
+/// real sensor would deliver.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Sensor {
+    /// Rays per pixel along each side (n × n rays integrate a pixel; at least 2).
+    pub supersampling: u32,
+    /// σ of the optics' Gaussian blur, px (0: none), applied to linear intensity.
+    pub blur_px: f64,
+    /// σ of the sensor noise in grey levels, added after the response curve.
+    pub noise: f64,
+}
+
+impl Default for Sensor {
+    /// A D435i-like colour stream: 3 × 3 rays per pixel, blur σ 0.6 px, noise σ 3 grey levels.
+    fn default() -> Self {
+        Self {
+            supersampling: 3,
+            blur_px: 0.6,
+            noise: 3.0,
+        }
+    }
+}
+
+/// The largest response exponent and supersampling accepted.
+const MAX_GAMMA: f64 = 5.0;
+const MAX_SUPERSAMPLING: u32 = 8;
 
 impl Intrinsics {
     /// Every value that cannot work: a zero size, a focal length that is not positive, a
@@ -35,7 +112,42 @@ impl Intrinsics {
         p.positive("fy", self.fy, "fy");
         p.finite("cx", self.cx, "cx");
         p.finite("cy", self.cy, "cy");
+        if let Response::Gamma(g) = self.response
+            && !(g.is_finite() && (1.0 / MAX_GAMMA..=MAX_GAMMA).contains(&g))
+        {
+            p.push(
+                ProblemKind::OutOfRange,
+                "response/gamma",
+                format!("the response exponent {g} is not a camera's"),
+                format!("a number in [{}, {MAX_GAMMA}], e.g. 2.2", 1.0 / MAX_GAMMA),
+            );
+        }
+        if !(2..=MAX_SUPERSAMPLING).contains(&self.sensor.supersampling) {
+            p.push(
+                ProblemKind::OutOfRange,
+                "sensor/supersampling",
+                format!(
+                    "{} rays per pixel side cannot anti-alias an edge",
+                    self.sensor.supersampling
+                ),
+                format!("an integer in [2, {MAX_SUPERSAMPLING}]"),
+            );
+        }
+        p.non_negative("sensor/blur_px", self.sensor.blur_px, "the optical blur");
+        p.non_negative("sensor/noise", self.sensor.noise, "the sensor noise");
         p
+    }
+
+    /// Whether two cameras deliver the same images to perception: the same pinhole and the
+    /// same response (the simulated camera's sensor model aside).
+    pub fn same_stream(&self, other: &Self) -> bool {
+        Self {
+            sensor: Sensor::default(),
+            ..*self
+        } == Self {
+            sensor: Sensor::default(),
+            ..*other
+        }
     }
 }
 
@@ -49,6 +161,8 @@ impl Default for Intrinsics {
             fy: 615.0,
             cx: 320.0,
             cy: 240.0,
+            response: Response::Srgb,
+            sensor: Sensor::default(),
         }
     }
 }

@@ -1,7 +1,9 @@
 //! The simulated platform: a [`crate::dispatch::Driver`] that replays trajectories with seeded tracking error,
-//! and the eye-in-hand renderer that answers capture requests.
+//! and the eye-in-hand renderer that answers capture requests, exposing its images as a real
+//! camera would.
 
 mod arm;
+mod exposure;
 mod render;
 mod scene;
 

@@ -1,17 +1,17 @@
 //! The eye-in-hand renderer of the simulated platform: ray-casts capped tubes (outer wall, rim
 //! annulus, inner wall, a bottom with a Landolt-C label), boxes (fixture, table) and a
-//! background from a camera pose, with Lambertian plus specular shading, a point light, sensor
-//! noise and optional blur. Each tube also gets its body mask and opening mask (what an
-//! instance segmenter would give) and its ground truth in the camera frame.
+//! background from a camera pose, with Lambertian plus specular shading and a point light, and
+//! forms the image as the camera's [`Sensor`] and [`Response`] say: n × n rays per pixel,
+//! optical blur on linear intensity, the response curve, sensor noise, 8 bits. Each tube also
+//! gets its body mask and opening mask (what an instance segmenter would give) and its ground
+//! truth in the camera frame.
 
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use nalgebra::{Point3, Vector3};
-use rand::SeedableRng;
-use rand::rngs::Xoshiro256PlusPlus;
-use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::exposure::{Radiance, expose, subsamples};
 use crate::robot::{Intrinsics, Iso};
 
 /// A capped tube: opening at the frame origin, axis along local +z, bottom at `z = length`.
@@ -124,16 +124,9 @@ pub struct RenderScene {
     /// Strength of a light at the camera (an inspection robot's headlight; 0: none), against
     /// the room light's 0.75.
     pub headlight: f64,
-    /// σ of the sensor noise, in 0..255 units.
-    pub noise: f64,
-    /// σ of a Gaussian blur in pixels (0: none).
-    pub blur: f32,
-    /// Seed of the noise.
+    /// Seed of the sensor noise.
     pub seed: u64,
 }
-
-/// Sub-pixel offsets of the rays one pixel integrates.
-const SUBSAMPLES: [(f64, f64); 4] = [(-0.25, -0.25), (0.25, -0.25), (-0.25, 0.25), (0.25, 0.25)];
 
 /// One ray's colour, the tube it hits and the tube it enters through the aperture.
 type Sample = ([f64; 3], Option<usize>, Option<usize>);
@@ -444,17 +437,21 @@ impl RenderScene {
     }
 
     /// Renders the view of a camera at `base_from_camera`. Pixel `(x, y)` is centred on image
-    /// position `(x, y)` (OpenCV's convention) and integrates 2 × 2 rays, so edges are
-    /// anti-aliased as a real sensor's are; a mask takes a pixel when at least half its rays agree.
+    /// position `(x, y)` (OpenCV's convention) and integrates `k.sensor.supersampling`² rays,
+    /// so edges are anti-aliased as a real sensor's are; a mask takes a pixel when at least
+    /// half its rays agree. The image is then exposed as `k.sensor` and `k.response` say.
     pub fn render(&self, base_from_camera: &Iso, k: &Intrinsics) -> Rendered {
         let (w, h) = (k.width, k.height);
         let prep = Prepared::new(self);
+        let offsets = subsamples(k.sensor.supersampling);
         let pixels: Vec<Sample> = (0..w * h)
             .into_par_iter()
             .map(|i| {
                 let (u, v) = (f64::from(i % w), f64::from(i / w));
-                let samples = SUBSAMPLES
-                    .map(|(du, dv)| self.sample(&prep, base_from_camera, k, u + du, v + dv));
+                let samples: Vec<Sample> = offsets
+                    .iter()
+                    .map(|(du, dv)| self.sample(&prep, base_from_camera, k, u + du, v + dv))
+                    .collect();
                 let colour = [0, 1, 2]
                     .map(|c| samples.iter().map(|s| s.0[c]).sum::<f64>() / samples.len() as f64);
                 let vote = |pick: fn(&Sample) -> Option<usize>| {
@@ -465,20 +462,12 @@ impl RenderScene {
                 (colour, vote(|s| s.1), vote(|s| s.2))
             })
             .collect();
-        let mut rgb = RgbImage::new(w, h);
+        let mut radiance = Radiance::new(w, h);
         let mut body: Vec<GrayImage> = self.tubes.iter().map(|_| GrayImage::new(w, h)).collect();
         let mut opening: Vec<GrayImage> = self.tubes.iter().map(|_| GrayImage::new(w, h)).collect();
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
         for (i, (colour, b, o)) in pixels.iter().enumerate() {
             let (x, y) = (i as u32 % w, i as u32 / w);
-            let mut px = [0u8; 3];
-            for c in 0..3 {
-                let n: f64 = StandardNormal.sample(&mut rng);
-                px[c] = (colour[c] * 255.0 + n * self.noise)
-                    .round()
-                    .clamp(0.0, 255.0) as u8;
-            }
-            rgb.put_pixel(x, y, Rgb(px));
+            radiance.put_pixel(x, y, Rgb(colour.map(|c| c as f32)));
             if let Some(b) = b {
                 body[*b].put_pixel(x, y, Luma([255]));
             }
@@ -486,9 +475,7 @@ impl RenderScene {
                 opening[*o].put_pixel(x, y, Luma([255]));
             }
         }
-        if self.blur > 0.0 {
-            rgb = imageproc::filter::gaussian_blur_f32(&rgb, self.blur);
-        }
+        let rgb = expose(radiance, &k.sensor, k.response, self.seed);
         let camera_from_base = base_from_camera.inverse();
         let truth = self
             .tubes
@@ -539,8 +526,6 @@ mod tests {
             boxes: Vec::new(),
             light: Vector3::new(0.0, -0.5, 0.0),
             headlight: 0.0,
-            noise: 0.0,
-            blur: 0.0,
             seed: 1,
         };
         (s, camera, Intrinsics::default())
@@ -570,9 +555,9 @@ mod tests {
     #[test]
     fn noise_is_seeded() {
         let (mut s, camera, k) = scene();
-        s.noise = 3.0;
         let a = s.render(&camera, &k).rgb;
-        let b = s.render(&camera, &k).rgb;
-        assert_eq!(a, b);
+        assert_eq!(a, s.render(&camera, &k).rgb);
+        s.seed = 2;
+        assert_ne!(a, s.render(&camera, &k).rgb, "another seed, other noise");
     }
 }

@@ -51,8 +51,6 @@ pub fn scene_from_mission(mission: &Mission, seed: u64) -> RenderScene {
         boxes,
         light: Vector3::new(0.2, 0.3, 0.0) + world_up * 1.2,
         headlight: 0.5,
-        noise: 2.0,
-        blur: 0.0,
         seed,
     }
 }

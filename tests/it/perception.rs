@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use cylrun::bench::perception::{
-    Degradation, Method, Record, degrade, evaluate, run_perception_bench, views,
+    Degradation, Method, PerceptionRun, Record, degrade, evaluate, run_perception_bench, views,
 };
 use cylrun::perceive::{Inputs, perceive};
 use cylrun::report::Outcome;
@@ -22,7 +22,7 @@ fn median(mut values: Vec<f64>) -> f64 {
 /// Clean masks, tilts of 15° and more: the views of the benchmark's seed 1, undegraded.
 fn clean_oblique_records(method: Method) -> Vec<Record> {
     let k = Intrinsics::default();
-    views(60, 1, &k)
+    views(60, 1, &k, &[])
         .into_iter()
         .filter(|v| v.tilt_rad.to_degrees() >= 15.0)
         .take(24)
@@ -96,7 +96,7 @@ fn the_body_mask_tells_what_occludes_the_rim() {
         ..PerceptionSettings::default()
     };
     let (mut on, mut off) = (Vec::new(), Vec::new());
-    for view in views(70, 1, &k)
+    for view in views(70, 1, &k, &[])
         .into_iter()
         .filter(|v| v.degradation == Degradation::Occluded)
     {
@@ -132,7 +132,13 @@ fn the_body_mask_tells_what_occludes_the_rim() {
 fn the_perception_benchmark_gives_the_same_records_for_any_number_of_threads() {
     let k = Intrinsics::default();
     let strip = |jobs| {
-        let bench = run_perception_bench(7, 5, &k, jobs, &PerceptionSettings::default(), &|| {})
+        let run = PerceptionRun {
+            n: 7,
+            seed: 5,
+            camera: &k,
+            degradations: &[],
+        };
+        let bench = run_perception_bench(&run, jobs, &PerceptionSettings::default(), &|| {})
             .expect("bench runs");
         bench
             .records
@@ -308,7 +314,7 @@ fn a_mission_perceives_its_target_from_files_and_verifies_against_the_truth() {
 fn a_rim_without_edges_falls_back_to_the_mask_boundary_and_says_so() {
     let k = Intrinsics::default();
     let s = PerceptionSettings::default();
-    let view = views(70, 1, &k)
+    let view = views(70, 1, &k, &[])
         .into_iter()
         .find(|v| v.degradation == Degradation::Clean)
         .expect("a clean view");

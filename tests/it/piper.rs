@@ -32,6 +32,9 @@ fn driver(m: &Mission, start: &[f64], faults: Faults) -> PiperDriver {
     let (tx, rx) = end.split();
     let settings = PiperSettings {
         time_scale: TIME_SCALE,
+        // 100 ms of wall time rather than 20: the suite's renders load both cores of a CI
+        // machine, and a starved feedback thread is not a silent arm.
+        feedback_timeout_s: 0.5,
         ..PiperSettings::default()
     };
     PiperDriver::connect(info, "emulator", Box::new(tx), Box::new(rx), settings).expect("driver")

@@ -11,6 +11,8 @@ mod table;
 mod views;
 
 pub use degrade::{Degradation, degrade};
-pub use run::{Method, PerceptionBench, Record, evaluate, paper_settings, run_perception_bench};
-pub use table::{Row, markdown, rows};
+pub use run::{
+    Method, PerceptionBench, PerceptionRun, Record, evaluate, paper_settings, run_perception_bench,
+};
+pub use table::{HEADLINE_TILT_DEG, Row, camera_line, headline, markdown, rows};
 pub use views::{CAVITY, View, views};

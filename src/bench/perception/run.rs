@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::{CAVITY, Degradation, View, degrade, views};
 use crate::bench::BenchError;
 use crate::perceive::{Inputs, perceive, perceive_naive};
-use crate::robot::Intrinsics;
+use crate::robot::{Intrinsics, Response};
 use crate::settings::{PerceptionSettings, PoseModel};
 
 /// A perception method under test.
@@ -23,11 +23,19 @@ pub enum Method {
     Paper,
     /// cylrun's defaults: the exact circle pose from the conic.
     Cylrun,
+    /// cylrun's defaults on the grey levels as they are, the camera's response not decoded
+    /// (what perception did before it knew the response curve).
+    CylrunUndecoded,
 }
 
 impl Method {
     /// Every method, in table order.
-    pub const ALL: [Self; 3] = [Self::Naive, Self::Paper, Self::Cylrun];
+    pub const ALL: [Self; 4] = [
+        Self::Naive,
+        Self::Paper,
+        Self::Cylrun,
+        Self::CylrunUndecoded,
+    ];
 
     /// Its name in tables.
     pub fn name(self) -> &'static str {
@@ -35,6 +43,7 @@ impl Method {
             Self::Naive => "naive (mask contour)",
             Self::Paper => "paper §III-C",
             Self::Cylrun => "cylrun (conic pose)",
+            Self::CylrunUndecoded => "cylrun, response not decoded",
         }
     }
 }
@@ -56,6 +65,9 @@ pub struct Record {
     pub failure: Option<String>,
     /// Distance of the estimated opening centre from the truth, m.
     pub centre_error_m: Option<f64>,
+    /// The centre error along the true viewing ray, signed: positive when the opening is
+    /// estimated too far, m.
+    pub along_ray_error_m: Option<f64>,
     /// Angle between the estimated and the true axis lines (sign aside), rad.
     pub axis_error_rad: Option<f64>,
     /// Whether the estimated axis points into the cavity.
@@ -103,6 +115,13 @@ pub fn evaluate(
         Method::Naive => perceive_naive(inputs, k, 2.0 * inner),
         Method::Paper => perceive(inputs, k, 2.0 * inner, outer / inner, &paper_settings()),
         Method::Cylrun => perceive(inputs, k, 2.0 * inner, outer / inner, cylrun),
+        Method::CylrunUndecoded => {
+            let undecoded = Intrinsics {
+                response: Response::Linear,
+                ..*k
+            };
+            perceive(inputs, &undecoded, 2.0 * inner, outer / inner, cylrun)
+        }
     };
     let runtime_s = started.elapsed().as_secs_f64();
     let mut record = Record {
@@ -113,6 +132,7 @@ pub fn evaluate(
         degradation: view.degradation,
         failure: None,
         centre_error_m: None,
+        along_ray_error_m: None,
         axis_error_rad: None,
         sign_correct: None,
         runtime_s,
@@ -123,9 +143,13 @@ pub fn evaluate(
             let axis = Vector3::from(truth.axis_camera);
             let estimated = Vector3::from(e.axis_camera);
             let angle = estimated.angle(&axis);
-            record.centre_error_m = Some(
-                (Vector3::from(e.opening_camera_m) - Vector3::from(truth.opening_camera_m)).norm(),
+            let (estimated_centre, true_centre) = (
+                Vector3::from(e.opening_camera_m),
+                Vector3::from(truth.opening_camera_m),
             );
+            let offset = estimated_centre - true_centre;
+            record.centre_error_m = Some(offset.norm());
+            record.along_ray_error_m = Some(offset.dot(&true_centre.normalize()));
             record.axis_error_rad = Some(angle.min(std::f64::consts::PI - angle));
             record.sign_correct = Some(estimated.dot(&axis) > 0.0);
         }
@@ -133,20 +157,33 @@ pub fn evaluate(
     record
 }
 
-/// Runs `n` views from `seed` with `jobs` threads, the `cylrun` method with `cylrun` settings.
+/// What a perception benchmark runs: `n` views from `seed` through the camera `camera`, the
+/// `degradations` cycled over them (every one when empty).
+#[derive(Clone, Debug)]
+pub struct PerceptionRun<'a> {
+    /// Views.
+    pub n: usize,
+    /// Seed of the views.
+    pub seed: u64,
+    /// The camera: its pinhole, sensor and response.
+    pub camera: &'a Intrinsics,
+    /// The degradations.
+    pub degradations: &'a [Degradation],
+}
+
+/// Runs the views with `jobs` threads, the `cylrun` method with `cylrun` settings.
 ///
 /// # Errors
 /// [`BenchError`] when the worker threads cannot start.
 pub fn run_perception_bench(
-    n: usize,
-    seed: u64,
-    k: &Intrinsics,
+    run: &PerceptionRun<'_>,
     jobs: usize,
     cylrun: &PerceptionSettings,
     tick: &(dyn Fn() + Sync),
 ) -> Result<PerceptionBench, BenchError> {
     let started = Instant::now();
-    let views = views(n, seed, k);
+    let k = run.camera;
+    let views = views(run.n, run.seed, k, run.degradations);
     let one = |view: &View| {
         let (rendered, truth) = view.render(k);
         let mut inputs = Inputs {

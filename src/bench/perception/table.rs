@@ -1,9 +1,10 @@
-//! The perception benchmark's tables: per method and tilt bucket, and per method and
-//! degradation.
+//! The perception benchmark's tables: per method and tilt bucket, per method and degradation,
+//! and the headline: clean masks at tilt ≥ 15°.
 
 use serde::{Deserialize, Serialize};
 
-use super::{Degradation, Method, Record};
+use super::{Degradation, Method, PerceptionRun, Record};
+use crate::robot::Response;
 
 /// Tilt buckets, deg: [lo, hi).
 pub const TILTS: [(f64, f64); 3] = [(0.0, 15.0), (15.0, 30.0), (30.0, 50.1)];
@@ -21,6 +22,8 @@ pub struct Row {
     pub failures: usize,
     /// Median and 90th percentile of the centre error, mm.
     pub centre_mm: (f64, f64),
+    /// Median of the signed centre error along the viewing ray (positive: too far), mm.
+    pub along_ray_mm: f64,
     /// Median and 90th percentile of the axis error, deg.
     pub axis_deg: (f64, f64),
     /// Estimates with the right sign, %.
@@ -50,6 +53,11 @@ fn row(method: Method, group: String, records: &[&Record]) -> Row {
         .filter_map(|r| r.axis_error_rad)
         .map(f64::to_degrees)
         .collect();
+    let mut along: Vec<f64> = ok
+        .iter()
+        .filter_map(|r| r.along_ray_error_m)
+        .map(|v| v * 1e3)
+        .collect();
     let mut runtime: Vec<f64> = records.iter().map(|r| r.runtime_s * 1e3).collect();
     let signs = ok.iter().filter(|r| r.sign_correct == Some(true)).count();
     Row {
@@ -58,6 +66,7 @@ fn row(method: Method, group: String, records: &[&Record]) -> Row {
         views: records.len(),
         failures: records.len() - ok.len(),
         centre_mm: (quantile(&mut centre, 0.5), quantile(&mut centre, 0.9)),
+        along_ray_mm: quantile(&mut along, 0.5),
         axis_deg: (quantile(&mut axis, 0.5), quantile(&mut axis, 0.9)),
         sign_pct: if ok.is_empty() {
             f64::NAN
@@ -66,6 +75,29 @@ fn row(method: Method, group: String, records: &[&Record]) -> Row {
         },
         runtime_ms: quantile(&mut runtime, 0.5),
     }
+}
+
+/// The tilt at and above which the headline is taken, deg.
+pub const HEADLINE_TILT_DEG: f64 = 15.0;
+
+/// The headline: per method, the clean views at tilt ≥ 15° (none without clean views).
+pub fn headline(records: &[Record]) -> Vec<Row> {
+    let clean =
+        |r: &&Record| r.degradation == Degradation::Clean && r.tilt_deg >= HEADLINE_TILT_DEG;
+    if !records.iter().any(|r| clean(&r)) {
+        return Vec::new();
+    }
+    Method::ALL
+        .iter()
+        .map(|&method| {
+            let group: Vec<&Record> = records
+                .iter()
+                .filter(|r| r.method == method)
+                .filter(clean)
+                .collect();
+            row(method, format!("clean, ≥ {HEADLINE_TILT_DEG:.0}°"), &group)
+        })
+        .collect()
 }
 
 /// The rows: every method by tilt bucket then overall, then by degradation.
@@ -89,7 +121,9 @@ pub fn rows(records: &[Record]) -> (Vec<Row>, Vec<Row>) {
                 .copied()
                 .filter(|r| r.degradation == d)
                 .collect();
-            by_degradation.push(row(method, d.name().to_owned(), &group));
+            if !group.is_empty() {
+                by_degradation.push(row(method, d.name().to_owned(), &group));
+            }
         }
     }
     (by_tilt, by_degradation)
@@ -97,17 +131,18 @@ pub fn rows(records: &[Record]) -> (Vec<Row>, Vec<Row>) {
 
 fn table(rows: &[Row], what: &str) -> String {
     let mut out = format!(
-        "| method | {what} | views | failed | centre median / p90 (mm) | axis median / p90 (°) | sign ok (%) | ms / image |\n|---|---|---:|---:|---:|---:|---:|---:|\n"
+        "| method | {what} | views | failed | centre median / p90 (mm) | along ray, median (mm) | axis median / p90 (°) | sign ok (%) | ms / image |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n"
     );
     for r in rows {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {:.1} / {:.1} | {:.2} / {:.2} | {:.0} | {:.1} |\n",
+            "| {} | {} | {} | {} | {:.1} / {:.1} | {:+.2} | {:.2} / {:.2} | {:.0} | {:.1} |\n",
             r.method.name(),
             r.group,
             r.views,
             r.failures,
             r.centre_mm.0,
             r.centre_mm.1,
+            r.along_ray_mm,
             r.axis_deg.0,
             r.axis_deg.1,
             r.sign_pct,
@@ -117,11 +152,45 @@ fn table(rows: &[Row], what: &str) -> String {
     out
 }
 
-/// Both tables as Markdown.
-pub fn markdown(records: &[Record], views: usize, seed: u64) -> String {
-    let (by_tilt, by_degradation) = rows(records);
+/// The camera's image formation in words.
+pub fn camera_line(run: &PerceptionRun<'_>) -> String {
+    let s = run.camera.sensor;
+    let response = match run.camera.response {
+        Response::Srgb => "sRGB".to_owned(),
+        Response::Linear => "linear".to_owned(),
+        Response::Gamma(g) => format!("gamma {g}"),
+    };
     format!(
-        "Perception on {views} rendered views (seed {seed}): depth 0.40–0.70 m, tilt 0–50° off the viewing ray, every degradation on a seventh of the views.\n\n{}\n{}",
+        "{n} × {n} rays per pixel, optical blur σ {:.2} px, {response} response, noise σ {:.1} grey levels",
+        s.blur_px,
+        s.noise,
+        n = s.supersampling
+    )
+}
+
+/// The tables as Markdown: the headline (when there are clean views), by tilt, by degradation.
+pub fn markdown(records: &[Record], run: &PerceptionRun<'_>) -> String {
+    let (by_tilt, by_degradation) = rows(records);
+    let names: Vec<&str> = by_degradation
+        .iter()
+        .filter(|r| r.method == Method::Cylrun)
+        .map(|r| r.group.as_str())
+        .collect();
+    let top = headline(records);
+    let headline = if top.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "Clean masks at tilt ≥ {HEADLINE_TILT_DEG:.0}° (the opening's centre along the viewing ray: positive = estimated too far):\n\n{}\n",
+            table(&top, "views")
+        )
+    };
+    format!(
+        "Perception on {} rendered views (seed {}): depth 0.40–0.70 m, tilt 0–50° off the viewing ray; camera: {}; degradations in turn: {}.\n\n{headline}{}\n{}",
+        run.n,
+        run.seed,
+        camera_line(run),
+        names.join(", "),
         table(&by_tilt, "tilt"),
         table(&by_degradation, "degradation")
     )

@@ -34,8 +34,14 @@ pub struct View {
 }
 
 /// `n` views from `seed`: depth 0.40–0.70 m, tilt 0–50°, any azimuth, the opening in the
-/// central 60 % of the image; degradations cycle so each covers every tilt.
-pub fn views(n: usize, seed: u64, k: &Intrinsics) -> Vec<View> {
+/// central 60 % of the image; the `degradations` cycle so each covers every tilt (every one
+/// when empty).
+pub fn views(n: usize, seed: u64, k: &Intrinsics, degradations: &[Degradation]) -> Vec<View> {
+    let cycle = if degradations.is_empty() {
+        &Degradation::ALL[..]
+    } else {
+        degradations
+    };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     (0..n)
         .map(|index| View {
@@ -47,7 +53,7 @@ pub fn views(n: usize, seed: u64, k: &Intrinsics) -> Vec<View> {
                 rng.random_range(0.2..=0.8) * f64::from(k.width),
                 rng.random_range(0.2..=0.8) * f64::from(k.height),
             ),
-            degradation: Degradation::ALL[index % Degradation::ALL.len()],
+            degradation: cycle[index % cycle.len()],
             seed: rng.random(),
         })
         .collect()
@@ -67,7 +73,8 @@ impl View {
     }
 
     /// Renders the view: the camera at the origin, a grey backdrop behind the tube, a room
-    /// light drawn from the seed and the camera's headlight.
+    /// light drawn from the seed and the camera's headlight, exposed as `k` says (its sensor
+    /// and response curve).
     pub fn render(&self, k: &Intrinsics) -> (Rendered, GroundTruth) {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
         let (inner, outer, length) = CAVITY;
@@ -93,8 +100,6 @@ impl View {
                 rng.random_range(0.0..=0.4),
             ),
             headlight: 0.5,
-            noise: 2.0,
-            blur: 0.0,
             seed: self.seed,
         };
         let rendered = scene.render(&Iso::identity(), k);
