@@ -182,7 +182,7 @@ pub fn markdown(records: &[Record], run: &PerceptionRun<'_>) -> String {
     } else {
         format!(
             "Clean masks at tilt ≥ {HEADLINE_TILT_DEG:.0}° (the opening's centre along the viewing ray: positive = estimated too far):\n\n{}\n",
-            table(&top, "views")
+            table(&top, "set")
         )
     };
     format!(
