@@ -8,7 +8,8 @@ use clap::Args;
 
 use super::{Exit, Failure};
 use crate::bench::perception::{
-    Degradation, PerceptionRun, camera_line, headline, markdown, rows, run_perception_bench,
+    Degradation, PerceptionRun, camera_line, headline, markdown, reliability, rows,
+    run_perception_bench, tails,
 };
 use crate::report::write_atomic;
 use crate::robot::Intrinsics;
@@ -40,6 +41,10 @@ pub struct BenchPerceptionArgs {
     /// holes, occluded, specular); every one otherwise.
     #[arg(long, value_delimiter = ',')]
     pub degradation: Vec<String>,
+    /// A gross error (centre > 20 mm or axis > 10°) whose estimate has at least this
+    /// confidence counts as a confident one.
+    #[arg(long, default_value_t = 0.5)]
+    pub confidence_min: f64,
 }
 
 fn degradations(names: &[String]) -> Result<Vec<Degradation>, Failure> {
@@ -77,6 +82,12 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if !(0.0..=1.0).contains(&args.confidence_min) {
+        return Err(Failure::Input(format!(
+            "--confidence-min {}: a confidence is in [0, 1]",
+            args.confidence_min
+        )));
+    }
     let k = camera(args.camera.as_deref())?;
     let degradations = degradations(&args.degradation)?;
     let run = PerceptionRun {
@@ -84,6 +95,7 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
         seed: args.seed,
         camera: &k,
         degradations: &degradations,
+        confidence_min: args.confidence_min,
     };
     let counter = super::progress::Counter::new(args.n as u64, "views");
     let tick = || counter.tick();
@@ -104,6 +116,8 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
         "headline": headline(&bench.records),
         "by_tilt": by_tilt,
         "by_degradation": by_degradation,
+        "tails": tails(&bench.records, args.confidence_min),
+        "reliability": reliability(&bench.records),
         "view_list": bench.views,
         "records": bench.records,
     });

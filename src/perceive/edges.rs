@@ -60,8 +60,10 @@ fn peak(minus: f64, centre: f64, plus: f64) -> Option<(f64, Option<f64>)> {
 pub struct Located {
     /// The points, px.
     pub points: Vec<(f64, f64)>,
-    /// The median variance of the gradient's profile across the edges, px² (the localizer's
-    /// smoothing and the image's blur together; 0 when none was measured).
+    /// The variance the edges are averaged over along themselves, px²: the median variance of
+    /// the gradient's profile across them (optics, pixel, the localizer's smoothing), with the
+    /// Sobel's central difference across (1/3 px²) swapped for its [1 2 1] smoothing along
+    /// (1/2 px²); 0 when none was measured. Curvature shifts an edge by this over 2ρ.
     pub width2_px2: f64,
 }
 
@@ -152,7 +154,9 @@ pub fn subpixel(image: &Luminance, points: &[(f64, f64)]) -> Located {
     widths.sort_by(f64::total_cmp);
     Located {
         points,
-        width2_px2: widths.get(widths.len() / 2).copied().unwrap_or(0.0),
+        width2_px2: widths
+            .get(widths.len() / 2)
+            .map_or(0.0, |w| w - 1.0 / 3.0 + 1.0 / 2.0),
     }
 }
 

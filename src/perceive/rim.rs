@@ -157,7 +157,9 @@ fn find_rim_in(
     s: &PerceptionSettings,
     outer_over_inner: f64,
 ) -> Option<Rim> {
-    let refined = refine_mask(mask, s.mask_cleanup_px);
+    // An opening seen through its aperture is one filled region: holes in its mask are the
+    // segmenter's, and their boundaries would put the bottom's edges in the band.
+    let refined = fill_holes(&refine_mask(mask, s.mask_cleanup_px));
     let (cx, cy, area) = mask_stats(&refined);
     if area == 0 {
         return None;

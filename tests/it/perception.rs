@@ -96,7 +96,7 @@ fn the_body_mask_tells_what_occludes_the_rim() {
         ..PerceptionSettings::default()
     };
     let (mut on, mut off) = (Vec::new(), Vec::new());
-    for view in views(70, 1, &k, &[])
+    for view in views(80, 1, &k, &[])
         .into_iter()
         .filter(|v| v.degradation == Degradation::Occluded)
     {
@@ -133,10 +133,11 @@ fn the_perception_benchmark_gives_the_same_records_for_any_number_of_threads() {
     let k = Intrinsics::default();
     let strip = |jobs| {
         let run = PerceptionRun {
-            n: 7,
+            n: 8,
             seed: 5,
             camera: &k,
             degradations: &[],
+            confidence_min: 0.5,
         };
         let bench = run_perception_bench(&run, jobs, &PerceptionSettings::default(), &|| {})
             .expect("bench runs");
@@ -150,10 +151,10 @@ fn the_perception_benchmark_gives_the_same_records_for_any_number_of_threads() {
             .collect::<Vec<_>>()
     };
     let one = strip(1);
-    assert_eq!(one.len(), 7 * Method::ALL.len());
-    // Seven views cover every degradation once.
+    assert_eq!(one.len(), 8 * Method::ALL.len());
+    // Eight views cover every degradation once, the combined one too.
     let kinds: std::collections::BTreeSet<_> = one.iter().map(|r| r.degradation.name()).collect();
-    assert_eq!(kinds.len(), 7, "{kinds:?}");
+    assert_eq!(kinds.len(), Degradation::ALL.len(), "{kinds:?}");
     assert!(one.iter().any(|r| r.degradation == Degradation::Clean));
     assert_eq!(one, strip(2));
 }

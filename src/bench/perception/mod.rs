@@ -6,11 +6,13 @@
 //! so results do not depend on the number of threads.
 
 mod degrade;
+mod robustness;
 mod run;
 mod table;
 mod views;
 
 pub use degrade::{Degradation, degrade};
+pub use robustness::{Bin, Tail, gross, reliability, tails};
 pub use run::{
     Method, PerceptionBench, PerceptionRun, Record, evaluate, paper_settings, run_perception_bench,
 };

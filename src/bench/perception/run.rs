@@ -72,6 +72,8 @@ pub struct Record {
     pub axis_error_rad: Option<f64>,
     /// Whether the estimated axis points into the cavity.
     pub sign_correct: Option<bool>,
+    /// The estimate's confidence.
+    pub confidence: Option<f64>,
     /// Wall time of perception (not rendering), s.
     pub runtime_s: f64,
 }
@@ -135,6 +137,7 @@ pub fn evaluate(
         along_ray_error_m: None,
         axis_error_rad: None,
         sign_correct: None,
+        confidence: None,
         runtime_s,
     };
     match estimate {
@@ -152,6 +155,7 @@ pub fn evaluate(
             record.along_ray_error_m = Some(offset.dot(&true_centre.normalize()));
             record.axis_error_rad = Some(angle.min(std::f64::consts::PI - angle));
             record.sign_correct = Some(estimated.dot(&axis) > 0.0);
+            record.confidence = Some(e.confidence);
         }
     }
     record
@@ -169,6 +173,8 @@ pub struct PerceptionRun<'a> {
     pub camera: &'a Intrinsics,
     /// The degradations.
     pub degradations: &'a [Degradation],
+    /// A gross error with at least this confidence is a confident one.
+    pub confidence_min: f64,
 }
 
 /// Runs the views with `jobs` threads, the `cylrun` method with `cylrun` settings.

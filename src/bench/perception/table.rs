@@ -186,12 +186,13 @@ pub fn markdown(records: &[Record], run: &PerceptionRun<'_>) -> String {
         )
     };
     format!(
-        "Perception on {} rendered views (seed {}): depth 0.40–0.70 m, tilt 0–50° off the viewing ray; camera: {}; degradations in turn: {}.\n\n{headline}{}\n{}",
+        "Perception on {} rendered views (seed {}): depth 0.40–0.70 m, tilt 0–50° off the viewing ray; camera: {}; degradations in turn: {}.\n\n{headline}{}\n{}\n{}",
         run.n,
         run.seed,
         camera_line(run),
         names.join(", "),
         table(&by_tilt, "tilt"),
-        table(&by_degradation, "degradation")
+        table(&by_degradation, "degradation"),
+        super::robustness::markdown(records, run.confidence_min)
     )
 }
