@@ -85,7 +85,7 @@ pub fn unbend(e: &Ellipse, width2_px2: f64) -> Ellipse {
 }
 
 /// Moves each edge pixel to the sub-pixel maximum of the linear intensity's gradient
-/// magnitude, along the grid axis nearer the gradient, on the image smoothed with σ = 1 px:
+/// magnitude, along the grid axis nearer the gradient, on the image smoothed with σ = 0.7 px:
 /// the fit then sees the edge's position, not which of the two pixels of a step Canny kept.
 pub fn subpixel(image: &Luminance, points: &[(f64, f64)]) -> Located {
     let smooth = imageproc::filter::gaussian_blur_f32(image, SMOOTHING_PX);
