@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Ellipse, EllipseGeometry, Inputs, MIN_RIM_EDGES, Pose, binary, body, body_cues,
+    Ellipse, EllipseGeometry, Evidence, Inputs, MIN_RIM_EDGES, Pose, binary, body, body_cues,
     conic_hypotheses, ellipse_geometry, find_rim, fit_ellipse, hypotheses, image_axis, luminance,
     side_lines,
 };
@@ -12,7 +12,7 @@ use crate::settings::{PerceptionSettings, PoseModel};
 
 /// Why perception gave no estimate.
 #[derive(
-    Clone, Debug, PartialEq, Eq, thiserror::Error, Serialize, Deserialize, schemars::JsonSchema,
+    Clone, Debug, PartialEq, thiserror::Error, Serialize, Deserialize, schemars::JsonSchema,
 )]
 #[serde(tag = "reason", content = "detail", rename_all = "snake_case")]
 pub enum Failure {
@@ -28,6 +28,27 @@ pub enum Failure {
     /// The ellipse leaves the image: the rim is cut off.
     #[error("the rim ellipse touches the image border")]
     AtBorder,
+    /// An estimate was made, but its confidence is below `perception.confidence_min`.
+    #[error(
+        "confidence {confidence:.2} below perception.confidence_min {min}{}",
+        because(warnings)
+    )]
+    LowConfidence {
+        /// The estimate's confidence.
+        confidence: f64,
+        /// The mission's threshold.
+        min: f64,
+        /// The estimate's warnings.
+        warnings: Vec<String>,
+    },
+}
+
+fn because(warnings: &[String]) -> String {
+    if warnings.is_empty() {
+        String::new()
+    } else {
+        format!(": {}", warnings.join("; "))
+    }
 }
 
 /// Which cue decided between the two hypotheses (eq:disambiguation).
@@ -87,11 +108,15 @@ pub struct Estimate {
     pub cue: Cue,
     /// Q_side of the line pair (0 without one).
     pub side_quality: f64,
-    /// Confidence in [0, 1]: ellipse score × score margin between the hypotheses, halved for a
-    /// near-frontal view, halved again when the mask boundary stood in for the rim's edges.
+    /// Confidence in [0, 1]: the weakest term of the rim's evidence and of the hypothesis
+    /// choice (each a ramp through ½ at the value below which the benchmark saw gross errors),
+    /// halved when the mask boundary stood in for the rim's edges. The naive baseline's: its
+    /// hypotheses' score margin, halved for a near-frontal view.
     pub confidence: f64,
     /// What to keep in mind.
     pub warnings: Vec<String>,
+    /// What the rim ellipse rests on (none for the naive baseline, which fits the mask).
+    pub evidence: Option<Evidence>,
     /// p_o^C of the selected hypothesis, m.
     pub opening_camera_m: [f64; 3],
     /// a^C of the selected hypothesis (into the cavity).
@@ -205,9 +230,36 @@ fn decide(
         side_quality,
         confidence,
         warnings,
+        evidence: None,
         opening_camera_m: best.opening_camera_m,
         axis_camera: best.axis_camera,
     })
+}
+
+/// Hypotheses closer than this (axes, deg; centres, m) are one answer, whichever is chosen.
+const SAME_HYPOTHESIS: (f64, f64) = (5.0, 0.005);
+
+/// How safely the hypothesis was chosen: 1 when the two agree (a near-frontal view), else a
+/// ramp of the relative score margin through ½ at 0.3.
+fn choice_safety(e: &Estimate) -> f64 {
+    let [a, b] = e.hypotheses.map(|h| h.pose);
+    let (axis_a, axis_b) = (
+        nalgebra::Vector3::from(a.axis_camera),
+        nalgebra::Vector3::from(b.axis_camera),
+    );
+    let angle = axis_a.angle(&axis_b).to_degrees();
+    let apart = (nalgebra::Vector3::from(a.opening_camera_m)
+        - nalgebra::Vector3::from(b.opening_camera_m))
+    .norm();
+    if angle.min(180.0 - angle) < SAME_HYPOTHESIS.0 && apart < SAME_HYPOTHESIS.1 {
+        return 1.0;
+    }
+    let (hi, lo) = (
+        e.hypotheses[e.chosen].score,
+        e.hypotheses[1 - e.chosen].score,
+    );
+    let margin = ((hi - lo) / hi.abs().max(1e-9)).clamp(0.0, 1.0);
+    ((margin - 0.15) / 0.3).clamp(0.0, 1.0)
 }
 
 /// Estimates the opening of diameter `d` (m; `outer_over_inner` is the wall's outer/inner
@@ -240,12 +292,17 @@ pub fn perceive(
         outer_over_inner,
     };
     let mut estimate = decide(rim.ellipse, rim.score, sought, s)?;
+    let mut evidence = rim.evidence;
+    evidence.hypothesis_choice = choice_safety(&estimate);
+    evidence.from_mask_boundary = rim.from_mask_boundary;
+    estimate.confidence = evidence.confidence();
     if rim.from_mask_boundary {
         estimate.warnings.push(format!(
             "fewer than {MIN_RIM_EDGES} rim edge points (a blurred image?): the ellipse was fitted to the opening mask's boundary, which a segmenter's error moves"
         ));
-        estimate.confidence *= 0.5;
     }
+    estimate.warnings.extend(evidence.warnings());
+    estimate.evidence = Some(evidence);
     Ok(estimate)
 }
 

@@ -8,6 +8,8 @@ use imageproc::morphology::{dilate, erode};
 
 use super::edges::{Luminance, subpixel, to_gray, unbend};
 use super::ellipse::{Conic, Ellipse, fit_ellipse};
+use super::evidence::Evidence;
+use super::lip::lip_of;
 use super::mask::{fill_holes, mask_stats, refine_mask, rim_band};
 use super::score::{Frame, Scorer};
 use crate::settings::PerceptionSettings;
@@ -30,6 +32,8 @@ pub struct Rim {
     /// Fewer than [`MIN_RIM_EDGES`] edge points were found in the band (a blurred image), and
     /// the opening mask's boundary stood in for the rim's edges.
     pub from_mask_boundary: bool,
+    /// What the ellipse rests on.
+    pub evidence: Evidence,
 }
 
 /// Edge points the rim needs before the mask boundary stands in for them.
@@ -68,49 +72,6 @@ fn outermost(
         }
     }
     best.into_iter().flatten().map(|(_, p)| p).collect()
-}
-
-/// The outermost edges may be the rim's outer boundary (a dilated mask moves the band out to
-/// it): when the ellipse shrunk by the wall's outer/inner ratio also has edges and fits the
-/// mask better, the lip is that inner ellipse.
-fn lip_inside(
-    scorer: &Scorer<'_>,
-    points: &[(f64, f64)],
-    e: Ellipse,
-    score: f64,
-    outer_over_inner: f64,
-) -> (Ellipse, f64) {
-    if outer_over_inner <= 1.0 {
-        return (e, score);
-    }
-    let inner = Ellipse {
-        major: e.major / outer_over_inner,
-        minor: e.minor / outer_over_inner,
-        ..e
-    };
-    let samples = 72;
-    let supported = (0..samples)
-        .filter(|&k| {
-            let (x, y) = inner.point(std::f64::consts::TAU * f64::from(k) / f64::from(samples));
-            scorer.near_edge(x, y)
-        })
-        .count();
-    if 2 * supported < samples as usize || scorer.iou(&inner) <= scorer.iou(&e) {
-        return (e, score);
-    }
-    let conic = inner.conic();
-    let near: Vec<(f64, f64)> = points
-        .iter()
-        .copied()
-        .filter(|p| conic.sampson(p.0, p.1) < scorer.s.inlier_px)
-        .collect();
-    match fit_ellipse(&near) {
-        Some((refit, refit_conic)) => {
-            let refit_score = scorer.score(&refit, &refit_conic, &near);
-            (refit, refit_score)
-        }
-        None => (e, score),
-    }
 }
 
 /// Context kept around the tube's masks, px: the band (≤ 12 px), the mask cleanup, and the
@@ -294,7 +255,14 @@ fn find_rim_in(
         None => (e, score),
     };
     let (ellipse, score) = if s.edge_refinements {
-        let (e, score) = lip_inside(&scorer, &all_points, ellipse, score, outer_over_inner);
+        let (e, score) = lip_of(
+            &scorer,
+            image,
+            &all_points,
+            ellipse,
+            score,
+            outer_over_inner,
+        );
         let e = if from_mask_boundary {
             e
         } else {
@@ -304,7 +272,17 @@ fn find_rim_in(
     } else {
         (ellipse, score)
     };
+    let on_ellipse: Vec<(f64, f64)> = {
+        let conic = ellipse.conic();
+        all_points
+            .iter()
+            .copied()
+            .filter(|p| conic.sampson(p.0, p.1) < s.inlier_px)
+            .collect()
+    };
+    let evidence = Evidence::gather(&scorer, image, &ellipse, &on_ellipse, outer_over_inner);
     Some(Rim {
+        evidence,
         ellipse,
         score,
         band_edges: points,

@@ -63,6 +63,37 @@ impl Frame {
     }
 }
 
+/// The terms of a hypothesis's score.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Parts {
+    /// The fraction of the ellipse the image can show (not outside the body).
+    pub(super) visible: f64,
+    /// The fraction of its visible samples next to a band edge.
+    pub(super) support: f64,
+    /// The fraction of its visible 10° sectors holding an inlier.
+    pub(super) coverage: f64,
+    /// Its IoU with the refined opening mask.
+    pub(super) mask_iou: f64,
+    /// RMS Sampson distance of the points it was fitted to, px.
+    pub(super) residual_px: f64,
+    /// 1 − the inliers' centroid offset from its centre over its minor semi-axis.
+    pub(super) distribution: f64,
+}
+
+impl Parts {
+    /// The score: the weighted mean of the terms, the residual as exp(−r / inlier_px).
+    pub(super) fn weighted(&self, s: &PerceptionSettings) -> f64 {
+        let residual = (-self.residual_px / s.inlier_px).exp();
+        let total = s.w_support + s.w_coverage + s.w_mask + s.w_residual + s.w_distribution;
+        (s.w_support * self.support
+            + s.w_coverage * self.coverage
+            + s.w_mask * self.mask_iou
+            + s.w_residual * residual
+            + s.w_distribution * self.distribution)
+            / total.max(1e-12)
+    }
+}
+
 /// Fewer known ellipse samples than this fraction: the hypothesis is scored as unsupported.
 pub(super) const MIN_KNOWN: f64 = 1.0 / 3.0;
 
@@ -75,6 +106,16 @@ impl Scorer<'_> {
                 px >= 0.0 && py >= 0.0 && px < f64::from(h.width()) && py < f64::from(h.height());
             !inside || h.get_pixel(px as u32, py as u32).0[0] > 0
         })
+    }
+
+    /// Whether crop pixel `(x, y)` is inside the refined opening mask.
+    pub(super) fn in_mask(&self, x: f64, y: f64) -> bool {
+        let (px, py) = (x.round(), y.round());
+        px >= 0.0
+            && py >= 0.0
+            && px < f64::from(self.mask.width())
+            && py < f64::from(self.mask.height())
+            && self.mask.get_pixel(px as u32, py as u32).0[0] > 0
     }
 
     pub(super) fn near_edge(&self, x: f64, y: f64) -> bool {
@@ -98,6 +139,12 @@ impl Scorer<'_> {
     }
 
     pub(super) fn score(&self, e: &Ellipse, conic: &Conic, own: &[(f64, f64)]) -> f64 {
+        self.parts(e, conic, own)
+            .map_or(0.0, |p| p.weighted(self.s))
+    }
+
+    /// The score's terms, `None` when too little of the ellipse can be seen.
+    pub(super) fn parts(&self, e: &Ellipse, conic: &Conic, own: &[(f64, f64)]) -> Option<Parts> {
         let samples = 72;
         let known: Vec<(f64, f64)> = (0..samples)
             .map(|k| e.point(std::f64::consts::TAU * f64::from(k) / f64::from(samples)))
@@ -105,7 +152,7 @@ impl Scorer<'_> {
             .collect();
         let known_fraction = known.len() as f64 / f64::from(samples);
         if known_fraction < MIN_KNOWN {
-            return 0.0;
+            return None;
         }
         let support = known.iter().filter(|&&(x, y)| self.near_edge(x, y)).count() as f64
             / known.len() as f64;
@@ -138,21 +185,20 @@ impl Scorer<'_> {
         } else {
             (1.0 - ((mx / n - e.u).hypot(my / n - e.v) / (e.minor / 2.0).max(1.0))).max(0.0)
         };
-        let residual = own
+        let residual_px = (own
             .iter()
             .map(|p| conic.sampson(p.0, p.1).min(10.0).powi(2))
             .sum::<f64>()
-            / own.len().max(1) as f64;
-        let residual = (-residual.sqrt() / self.s.inlier_px).exp();
-        let mask = self.iou(e);
-        let s = self.s;
-        let total = s.w_support + s.w_coverage + s.w_mask + s.w_residual + s.w_distribution;
-        (s.w_support * support
-            + s.w_coverage * coverage
-            + s.w_mask * mask
-            + s.w_residual * residual
-            + s.w_distribution * distribution)
-            / total.max(1e-12)
+            / own.len().max(1) as f64)
+            .sqrt();
+        Some(Parts {
+            visible: known_fraction,
+            support,
+            coverage,
+            mask_iou: self.iou(e),
+            residual_px,
+            distribution,
+        })
     }
 
     /// IoU of the filled ellipse with the refined mask, on the pixels of their bounding box.

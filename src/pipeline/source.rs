@@ -121,6 +121,10 @@ fn perceive_at(
             ) {
                 Some(fit) => {
                     e.axis_camera = fit.axis_camera;
+                    // The axis is the bottom's, not one of the rim's two hypotheses.
+                    if let Some(evidence) = &e.evidence {
+                        e.confidence = evidence.rim_confidence();
+                    }
                     record.bottom = Some(fit);
                 }
                 None => e
@@ -130,6 +134,28 @@ fn perceive_at(
         }
         Ok(e)
     });
+    // Where the estimate puts the target, and how far that is from the truth, whether or not
+    // it is confident enough to act on.
+    let estimate = estimate.and_then(|e| {
+        let axis = Unit::new_normalize(Vector3::from(e.axis_camera));
+        let (opening, axis) = target_transform(&camera, &Vector3::from(e.opening_camera_m), &axis);
+        record.opening_base_m = Some(opening.into());
+        record.axis_base = Some(axis.into_inner().into());
+        if let Some(truth) = task.true_target().filter(|_| task.truth.is_some()) {
+            record.centre_error_m = Some((truth.opening - opening).norm());
+            record.axis_error_rad = Some(truth.axis.angle(&axis));
+        }
+        if e.confidence >= s.confidence_min {
+            return Ok((e, opening, axis));
+        }
+        let low = Failure::LowConfidence {
+            confidence: e.confidence,
+            min: s.confidence_min,
+            warnings: e.warnings.clone(),
+        };
+        record.estimate = Some(e);
+        Err(low)
+    });
     match estimate {
         Err(failure) => {
             record.failure = Some(failure.clone());
@@ -138,17 +164,8 @@ fn perceive_at(
                 record: Some(record),
             }
         }
-        Ok(e) => {
-            let axis = Unit::new_normalize(Vector3::from(e.axis_camera));
-            let (opening, axis) =
-                target_transform(&camera, &Vector3::from(e.opening_camera_m), &axis);
+        Ok((e, opening, axis)) => {
             let target = task.target_at(opening, axis);
-            record.opening_base_m = Some(opening.into());
-            record.axis_base = Some(axis.into_inner().into());
-            if let Some(truth) = task.true_target().filter(|_| task.truth.is_some()) {
-                record.centre_error_m = Some((truth.opening - opening).norm());
-                record.axis_error_rad = Some(truth.axis.angle(&axis));
-            }
             record.estimate = Some(e);
             Resolved {
                 target: Ok(target),

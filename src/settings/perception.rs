@@ -37,6 +37,10 @@ pub struct PerceptionSettings {
     pub w_distribution: f64,
     /// Score below which no ellipse is accepted.
     pub min_score: f64,
+    /// A perceived target whose estimate's confidence is below this does not drive motion:
+    /// the target is `perception_failed` with the reason (a second look below it keeps the
+    /// survey's estimate). 0.5 is where `cylrun bench-perception` saw no gross error above.
+    pub confidence_min: f64,
     /// An ellipse closer than this to the image border is rejected, px.
     pub border_margin_px: f64,
     /// How the two 3-D hypotheses come from the ellipse: `conic` (default, beyond the paper)
@@ -75,8 +79,8 @@ pub struct PerceptionSettings {
     pub line_separation_min: f64,
     /// Largest separation of the side lines, in projected outer diameters.
     pub line_separation_max: f64,
-    /// Above this ρ = B/A the view is near-frontal: the axis sign is unreliable and the
-    /// confidence is halved.
+    /// Above this ρ = B/A the view is near-frontal: the estimate warns that the axis sign is
+    /// unreliable.
     pub near_frontal_ratio: f64,
     /// Beyond the paper: the body mask tells what hides the rim. A tube's opening is always
     /// ringed by its own rim, so where the opening mask borders pixels outside the body mask,
@@ -164,6 +168,11 @@ impl PerceptionSettings {
             "a score in [0, 1]",
         );
         need(
+            (0.0..=1.0).contains(&self.confidence_min),
+            "confidence_min",
+            "a confidence in [0, 1]",
+        );
+        need(
             positive(self.line_inlier_px),
             "line_inlier_px",
             "a positive distance",
@@ -229,6 +238,7 @@ impl Default for PerceptionSettings {
             w_residual: 0.1,
             w_distribution: 0.1,
             min_score: 0.35,
+            confidence_min: 0.5,
             border_margin_px: 2.0,
             pose: PoseModel::Conic,
             center_kc: 0.1,

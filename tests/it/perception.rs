@@ -352,3 +352,75 @@ fn the_paper_row_is_the_paper_and_nothing_more() {
     // And `pose: paper` in a spec is the paper's pose model too, unless asked for more.
     assert!(!PerceptionSettings::default().axis_from_viewing_ray);
 }
+
+/// A segmenter's faults at once on the survey image of `from_files.yaml`'s pipe: each seed's
+/// faulty mask either still gives a sound estimate, or perception says it cannot be trusted and
+/// the arm does not move for that target. Some seed must be caught, or nothing was tested.
+#[test]
+fn a_survey_estimate_from_a_faulty_mask_never_drives_motion() {
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/perception/pipe_3");
+    let spec = std::fs::read_to_string("tests/fixtures/missions/from_files.yaml").expect("spec");
+    let open = |name: &str| image::open(fixture.join(name)).expect(name);
+    let mut caught = 0;
+    for seed in 1..=4 {
+        let dir = scratch(&format!("perception-faulty-{seed}"));
+        let mut inputs = Inputs {
+            rgb: open("image.png").to_rgb8(),
+            body: open("body_mask.png").to_luma8(),
+            opening: open("rim_mask.png").to_luma8(),
+        };
+        degrade(&mut inputs, Degradation::Combined, seed);
+        inputs.rgb.save(dir.join("image.png")).expect("write");
+        inputs.body.save(dir.join("body_mask.png")).expect("write");
+        inputs
+            .opening
+            .save(dir.join("rim_mask.png"))
+            .expect("write");
+        let spec_path = dir.join("faulty.yaml");
+        std::fs::write(&spec_path, spec.replace("../perception/pipe_3/", "./")).expect("write");
+        let out = dir.join("out");
+        cylrun(&[
+            &spec_path.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+        ]);
+        let report = super::common::read_report(&out);
+        let t = &report.targets[0];
+        let p = t.perception.as_ref().expect("a perception record");
+        if t.outcome == Outcome::PerceptionFailed {
+            assert!(
+                t.executed.is_none(),
+                "seed {seed}: moved on a rejected estimate"
+            );
+            assert!(
+                matches!(
+                    p.failure,
+                    Some(cylrun::perceive::Failure::LowConfidence { .. })
+                        | Some(cylrun::perceive::Failure::NoEllipse)
+                ),
+                "seed {seed}: {:?}",
+                p.failure
+            );
+            let reason = t.reason.as_deref().unwrap_or_default();
+            assert!(
+                reason.contains("confidence") || reason.contains("ellipse"),
+                "{reason}"
+            );
+            caught += 1;
+        } else {
+            let centre = p.centre_error_m.expect("truth given");
+            let axis = p.axis_error_rad.expect("truth given");
+            assert!(
+                centre < 0.02 && axis < 10f64.to_radians(),
+                "seed {seed}: acted on an estimate {:.1} mm / {:.1}° off (confidence {:?})",
+                centre * 1e3,
+                axis.to_degrees(),
+                p.estimate.as_ref().map(|e| e.confidence)
+            );
+        }
+    }
+    assert!(
+        caught > 0,
+        "no faulty mask was caught: the gate was not exercised"
+    );
+}
