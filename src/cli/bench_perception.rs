@@ -42,9 +42,10 @@ pub struct BenchPerceptionArgs {
     #[arg(long, value_delimiter = ',')]
     pub degradation: Vec<String>,
     /// A gross error (centre > 20 mm or axis > 10°) whose estimate has at least this
-    /// confidence counts as a confident one.
-    #[arg(long, default_value_t = 0.5)]
-    pub confidence_min: f64,
+    /// confidence counts as a confident one; the settings' `confidence_min` (0.5 by default)
+    /// otherwise, the threshold below which a mission does not act on an estimate.
+    #[arg(long)]
+    pub confidence_min: Option<f64>,
 }
 
 fn degradations(names: &[String]) -> Result<Vec<Degradation>, Failure> {
@@ -82,10 +83,10 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if !(0.0..=1.0).contains(&args.confidence_min) {
+    let confidence_min = args.confidence_min.unwrap_or(settings.confidence_min);
+    if !(0.0..=1.0).contains(&confidence_min) {
         return Err(Failure::Input(format!(
-            "--confidence-min {}: a confidence is in [0, 1]",
-            args.confidence_min
+            "--confidence-min {confidence_min}: a confidence is in [0, 1]"
         )));
     }
     let k = camera(args.camera.as_deref())?;
@@ -95,7 +96,7 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
         seed: args.seed,
         camera: &k,
         degradations: &degradations,
-        confidence_min: args.confidence_min,
+        confidence_min,
     };
     let counter = super::progress::Counter::new(args.n as u64, "views");
     let tick = || counter.tick();
@@ -116,7 +117,7 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
         "headline": headline(&bench.records),
         "by_tilt": by_tilt,
         "by_degradation": by_degradation,
-        "tails": tails(&bench.records, args.confidence_min),
+        "tails": tails(&bench.records, confidence_min),
         "reliability": reliability(&bench.records),
         "view_list": bench.views,
         "records": bench.records,
