@@ -132,6 +132,7 @@ fn start_agent(
         bias: vec![0.0; start.len()],
         rng_seed: i as u64,
         realtime_factor: 0.0,
+        mask_faults: None,
     };
     let arm = SimulatedArm::new(info, start.to_vec(), model);
     let session = open(&Endpoints {

@@ -115,6 +115,7 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
         bias: vec![0.0; dof],
         rng_seed: args.seed,
         realtime_factor: args.realtime,
+        mask_faults: None,
     };
     let mut camera = None;
     if let Some(spec) = &args.camera_scene {

@@ -172,6 +172,11 @@ pub struct CaptureSourceSpec {
     /// opening from close, then re-solve and move again if the closer estimate needs it.
     #[serde(default = "yes")]
     pub second_look: bool,
+    /// Where to capture again when the estimate is below `perception.confidence_min` or
+    /// perception fails: postures tried in order until an estimate is confident enough; the
+    /// most confident one is kept.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub retry_postures: Vec<String>,
 }
 
 /// An opening given in the spec.

@@ -29,7 +29,8 @@ pub use schema::{
     platform_schema, schema_of,
 };
 pub use settings::{
-    BenchSpec, CavityDims, DispatchSpec, ExecutionSpec, PlannerSpec, RefineSpec, SolverSpec,
+    BenchSpec, CavityDims, DispatchSpec, ExecutionSpec, MaskFaultsSpec, PlannerSpec, RefineSpec,
+    SolverSpec,
 };
 pub use source_map::{Place, SourceMap, escape_segment};
 pub use units::{Angle, Length, UnitError};

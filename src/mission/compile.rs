@@ -67,6 +67,7 @@ pub fn load_missions(path: &Path) -> Result<MissionSet, Vec<SpecError>> {
     };
     let settings = compile_settings(&mut check, spec, path);
     check_zenoh_config(&mut check, &settings.dispatch);
+    check_fault_targets(&mut check, spec, &legs);
     let mut missions = Vec::new();
     for leg in &legs {
         let mission = compile_leg(path, &loaded, leg, &settings, &mut errors);
@@ -329,6 +330,28 @@ pub fn hex_sha256(bytes: &[u8]) -> String {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
+}
+
+/// Every target `execution.mask_faults` names is one of the mission's.
+fn check_fault_targets(check: &mut Checker<'_>, spec: &MissionSpec, legs: &[Leg<'_>]) {
+    let Some(faults) = &spec.execution.mask_faults else {
+        return;
+    };
+    let ids: Vec<&str> = legs
+        .iter()
+        .flat_map(|l| l.targets.iter().map(|t| t.id.as_str()))
+        .collect();
+    for (i, name) in faults.targets.iter().enumerate() {
+        if !ids.contains(&name.as_str()) {
+            check.error_with_help(
+                ErrorKind::UnknownName,
+                &format!("/execution/mask_faults/targets/{i}"),
+                format!("unknown target `{name}`"),
+                "a target id of the mission",
+                format!("targets: {}", ids.join(", ")),
+            );
+        }
+    }
 }
 
 /// The wrist joint indices of E_wrist (default: the last three joints).

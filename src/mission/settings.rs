@@ -10,8 +10,8 @@ use crate::dsl::{
     SolverSpec,
 };
 use crate::settings::{
-    BenchCavity, BenchSettings, DispatchSettings, ExecutionSettings, PerceptionSettings,
-    PlannerSettings, RefineSettings, SearchSettings, Weights,
+    BenchCavity, BenchSettings, DispatchSettings, ExecutionSettings, MaskFaults,
+    PerceptionSettings, PlannerSettings, RefineSettings, SearchSettings, Weights,
 };
 
 /// Every stage's settings, compiled from the spec.
@@ -110,6 +110,11 @@ fn execution(e: &ExecutionSpec) -> ExecutionSettings {
         bias: e.bias.iter().map(|a| a.si()).collect(),
         rng_seed: e.rng_seed,
         realtime_factor: e.realtime_factor,
+        mask_faults: e.mask_faults.as_ref().map(|f| MaskFaults {
+            targets: f.targets.clone(),
+            captures: f.captures,
+            seed: f.seed,
+        }),
     }
 }
 

@@ -140,12 +140,22 @@ pub(super) fn compile_targets(
                 }
             }
             SourceSpec::Capture(c) => {
-                posture(check, &c.posture, &format!("{at}/source/capture/posture")).map(|q| {
-                    TargetSource::Capture {
-                        posture: c.posture.clone(),
-                        q,
-                        second_look: c.second_look,
-                    }
+                let q = posture(check, &c.posture, &format!("{at}/source/capture/posture"));
+                let retries: Vec<_> = c
+                    .retry_postures
+                    .iter()
+                    .enumerate()
+                    .map(|(i, name)| {
+                        let pointer = format!("{at}/source/capture/retry_postures/{i}");
+                        posture(check, name, &pointer).map(|q| (name.clone(), q))
+                    })
+                    .collect();
+                let retries: Option<Vec<_>> = retries.into_iter().collect();
+                q.zip(retries).map(|(q, retries)| TargetSource::Capture {
+                    posture: c.posture.clone(),
+                    q,
+                    second_look: c.second_look,
+                    retries,
                 })
             }
         };

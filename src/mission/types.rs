@@ -149,6 +149,9 @@ pub enum TargetSource {
         q: Vec<f64>,
         /// Capture again from the first view and re-solve against the closer estimate.
         second_look: bool,
+        /// Postures (name, joint values) to capture again from when the estimate is not
+        /// confident enough, in order.
+        retries: Vec<(String, Vec<f64>)>,
     },
 }
 

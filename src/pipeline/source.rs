@@ -47,14 +47,70 @@ pub struct Resolved {
     pub target: Result<Target, SourceFailure>,
     /// What perception made of it, when it was perceived.
     pub record: Option<PerceptionRecord>,
+    /// Earlier captures' records, set aside for a more confident one (in capture order).
+    pub set_aside: Vec<PerceptionRecord>,
 }
 
 impl Resolved {
+    /// Whether capturing again from another posture may give a target: perception failed or
+    /// was not confident enough, or the image was not taken (not when the link failed).
+    pub fn worth_retrying(&self) -> bool {
+        matches!(
+            self.target,
+            Err(SourceFailure::Perception(_)
+                | SourceFailure::PostureUnreachable { .. }
+                | SourceFailure::NotCaptured { .. }
+                | SourceFailure::NoCapture)
+        )
+    }
+
+    /// The confidence of the estimate, 0 without one.
+    fn confidence(&self) -> f64 {
+        self.record
+            .as_ref()
+            .and_then(|r| r.estimate.as_ref())
+            .map_or(0.0, |e| e.confidence)
+    }
+
+    /// Chooses by confidence between this result and `again`, a later capture's: a target
+    /// (confident enough) wins, else the more confident estimate (the earlier on a tie). The
+    /// other record is set aside, after those set aside before.
+    #[must_use]
+    pub fn or_better(self, again: Resolved) -> Resolved {
+        let again_wins = match (&self.target, &again.target) {
+            (Ok(_), _) => false,
+            (Err(_), Ok(_)) => true,
+            (Err(_), Err(_)) => again.confidence() > self.confidence(),
+        };
+        let mut set_aside = self.set_aside;
+        let (mut kept, other) = if again_wins {
+            (
+                again,
+                Resolved {
+                    set_aside: Vec::new(),
+                    ..self
+                },
+            )
+        } else {
+            (
+                Resolved {
+                    set_aside: Vec::new(),
+                    ..self
+                },
+                again,
+            )
+        };
+        set_aside.extend(other.record);
+        kept.set_aside = set_aside;
+        kept
+    }
+
     /// A target without perception (given in the spec).
     pub fn given(target: Target) -> Self {
         Self {
             target: Ok(target),
             record: None,
+            set_aside: Vec::new(),
         }
     }
 
@@ -63,6 +119,7 @@ impl Resolved {
         Self {
             target: Err(why),
             record: None,
+            set_aside: Vec::new(),
         }
     }
 }
@@ -162,6 +219,7 @@ fn perceive_at(
             Resolved {
                 target: Err(SourceFailure::Perception(failure)),
                 record: Some(record),
+                set_aside: Vec::new(),
             }
         }
         Ok((e, opening, axis)) => {
@@ -170,6 +228,7 @@ fn perceive_at(
             Resolved {
                 target: Ok(target),
                 record: Some(record),
+                set_aside: Vec::new(),
             }
         }
     }

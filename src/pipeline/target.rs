@@ -40,6 +40,7 @@ impl Runner<'_> {
             thresholds: task.constraints.clone(),
             measured_start_rad: measured.to_vec(),
             perception: resolved.record,
+            perception_set_aside: resolved.set_aside,
             source_failure: None,
             visit: None,
             set_aside: Vec::new(),
@@ -72,10 +73,12 @@ impl Runner<'_> {
                     | SourceFailure::NotCaptured { .. }
                     | SourceFailure::NoCapture => Outcome::PerceptionFailed,
                 };
-                e.source_failure = Some(SourceFailed {
-                    outcome,
-                    reason: why.to_string(),
-                });
+                let tried = e.perception_set_aside.len() + 1;
+                let reason = match tried {
+                    1 => why.to_string(),
+                    n => format!("{why} (the most confident of {n} captures)"),
+                };
+                e.source_failure = Some(SourceFailed { outcome, reason });
                 return None;
             }
         };

@@ -17,6 +17,7 @@ pub fn target_report(e: TargetEvidence) -> TargetReport {
         }),
         truth_base: e.truth_base,
         perception: e.perception,
+        perception_set_aside: e.perception_set_aside,
         second_look: e.second_look,
         thresholds: e.thresholds,
         start_joints_rad: e.measured_start_rad,

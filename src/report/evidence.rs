@@ -120,8 +120,10 @@ pub struct TargetEvidence {
     pub thresholds: Constraints,
     /// The measured state the target started from.
     pub measured_start_rad: Vec<f64>,
-    /// What perception made of the survey image.
+    /// What perception made of the survey image (the most confident of the captures).
     pub perception: Option<PerceptionRecord>,
+    /// Earlier captures' records, set aside for a more confident one.
+    pub perception_set_aside: Vec<PerceptionRecord>,
     /// Why there is no target to visit: perception failed, or the image never came (a
     /// dispatch failure).
     pub source_failure: Option<SourceFailed>,

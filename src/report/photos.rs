@@ -1,6 +1,6 @@
-//! The real images on the report page: per target the survey image cropped to the opening, the
-//! first view's (second look), and the image at the executed state, each with what the robot
-//! made of it drawn over it — the estimated rim ellipse, the opening centre and the axis toward
+//! The real images on the report page: per target the survey image cropped to the opening (and
+//! the captures set aside for a more confident one), the first view's (second look), and the
+//! image at the executed state, each with what the robot made of it drawn over it — the estimated rim ellipse, the opening centre and the axis toward
 //! the bottom; on the final image the target the view was verified for, projected through the
 //! measured joint state. Images are `<img>` elements with the report-relative paths the report
 //! records; an SVG of the same pixel coordinates lies over each.
@@ -32,8 +32,21 @@ struct Photo<'a> {
 pub fn photos(page: &mut String, report: &Report, t: &TargetReport, chain: Option<&Chain>) {
     let k = &report.robot.camera;
     let mut figures = Vec::new();
+    // Captures set aside for a more confident one (retry postures), then the one kept.
+    for aside in t
+        .perception_set_aside
+        .iter()
+        .filter(|p| !p.images[0].is_empty())
+    {
+        let what = format!("set aside ({})", aside.posture);
+        figures.push(estimate_photo(aside, k, t.cavity.length_m, true, &what));
+    }
     if let Some(survey) = t.perception.as_ref().filter(|p| !p.images[0].is_empty()) {
-        figures.push(estimate_photo(survey, k, t.cavity.length_m, true, "survey"));
+        let what = match t.perception_set_aside.is_empty() {
+            true => "survey".to_owned(),
+            false => format!("captured again ({})", survey.posture),
+        };
+        figures.push(estimate_photo(survey, k, t.cavity.length_m, true, &what));
     }
     if let Some(look) = &t.second_look
         && !look.perception.images[0].is_empty()

@@ -318,9 +318,13 @@ pub struct TargetReport {
     /// against it as given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub truth_base: Option<TargetBase>,
-    /// How the target was perceived, when it was.
+    /// How the target was perceived, when it was: the most confident of its captures.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub perception: Option<PerceptionRecord>,
+    /// The captures set aside for `perception` (retry postures: the estimate was not
+    /// confident enough), in capture order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub perception_set_aside: Vec<PerceptionRecord>,
     /// Coarse to fine: the capture at the first view and what followed. The search,
     /// candidates and motion fields then hold the final visit.
     #[serde(default, skip_serializing_if = "Option::is_none")]

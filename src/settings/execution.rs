@@ -1,4 +1,4 @@
-//! Settings of the simulated platform's execution: its tracking error model.
+//! Settings of the simulated platform: its tracking error model and its segmenter's faults.
 
 use super::problem::Problems;
 
@@ -13,6 +13,22 @@ pub struct ExecutionSettings {
     pub rng_seed: u64,
     /// Playback speed: 1 real time, 0 instant.
     pub realtime_factor: f64,
+    /// Faults of a real segmenter in the simulated camera's masks, when asked for.
+    pub mask_faults: Option<MaskFaults>,
+}
+
+/// A learned segmenter's faults, all at once (bench-perception's `combined` set: masks eroded
+/// or dilated by 1–3 px, a leak blob at the rim, holes, an occluder on a quarter of the
+/// images), given to chosen targets' masks in the simulated camera's first captures: how a
+/// mission copes with masks that are not the renderer's.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct MaskFaults {
+    /// The targets whose masks carry the faults (ids).
+    pub targets: Vec<String>,
+    /// How many captures, from the first, carry them.
+    pub captures: u64,
+    /// Seed of the faults; capture `i` uses `seed + i`.
+    pub seed: u64,
 }
 
 impl Default for ExecutionSettings {
@@ -22,6 +38,7 @@ impl Default for ExecutionSettings {
             bias: vec![0.0],
             rng_seed: 1,
             realtime_factor: 0.0,
+            mask_faults: None,
         }
     }
 }

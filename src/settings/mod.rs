@@ -18,7 +18,7 @@ mod weights;
 
 pub use bench::{BenchCavity, BenchSettings};
 pub use dispatch::{DispatchMode, DispatchSettings};
-pub use execution::ExecutionSettings;
+pub use execution::{ExecutionSettings, MaskFaults};
 pub use perception::{PerceptionSettings, PoseModel};
 pub use planner::PlannerSettings;
 pub use problem::{Problem, ProblemKind, Problems};

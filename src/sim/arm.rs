@@ -6,13 +6,15 @@ use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand_distr::{Distribution, StandardNormal};
 
+use super::faults::{Degradation, degrade};
 use super::render::RenderScene;
 use crate::dispatch::{
     Capture, CaptureError, Driver, ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION,
     Plan, PlatformInfo, TrackingStats, now_unix_s,
 };
+use crate::perceive::Inputs;
 use crate::robot::{Chain, Intrinsics, Iso};
-use crate::settings::ExecutionSettings;
+use crate::settings::{ExecutionSettings, MaskFaults};
 
 /// The simulated arm's control period: cancel takes effect within one, s.
 const CONTROL_PERIOD_S: f64 = 0.01;
@@ -29,6 +31,8 @@ pub struct SimCamera {
     pub intrinsics: Intrinsics,
     /// Images taken so far (each is rendered with its own noise seed).
     pub captures: u64,
+    /// A segmenter's faults in chosen targets' masks of the first captures.
+    pub faults: Option<MaskFaults>,
 }
 
 impl SimCamera {
@@ -36,18 +40,31 @@ impl SimCamera {
     pub fn capture(&mut self, q: &[f64]) -> Capture {
         let pose = crate::observe::camera_fk(&self.chain, q, &self.tip_from_camera);
         let mut scene = self.scene.clone();
-        scene.seed = scene.seed.wrapping_add(self.captures);
+        let index = self.captures;
+        scene.seed = scene.seed.wrapping_add(index);
         self.captures += 1;
         let r = scene.render(&pose, &self.intrinsics);
-        let masks = scene
-            .tubes
-            .iter()
-            .zip(r.body)
-            .zip(r.opening)
-            .map(|((t, b), o)| (t.id.clone(), b, o))
-            .collect();
+        let mut rgb = r.rgb;
+        let faults = self.faults.as_ref().filter(|f| index < f.captures);
+        let mut masks = Vec::with_capacity(scene.tubes.len());
+        for ((t, body), opening) in scene.tubes.iter().zip(r.body).zip(r.opening) {
+            match faults.filter(|f| f.targets.contains(&t.id)) {
+                Some(f) => {
+                    // An occluder darkens the image too: the faults go on the shared image.
+                    let mut inputs = Inputs { rgb, body, opening };
+                    degrade(
+                        &mut inputs,
+                        Degradation::Combined,
+                        f.seed.wrapping_add(index),
+                    );
+                    rgb = inputs.rgb;
+                    masks.push((t.id.clone(), inputs.body, inputs.opening));
+                }
+                None => masks.push((t.id.clone(), body, opening)),
+            }
+        }
         Capture {
-            rgb: r.rgb,
+            rgb,
             masks,
             joints: q.to_vec(),
             intrinsics: self.intrinsics,

@@ -4,9 +4,11 @@
 
 mod arm;
 mod exposure;
+mod faults;
 mod render;
 mod scene;
 
 pub use arm::{SimCamera, SimulatedArm};
+pub use faults::{Degradation, degrade};
 pub use render::{GroundTruth, RenderBox, RenderScene, RenderTube, Rendered};
 pub use scene::scene_from_mission;

@@ -77,6 +77,7 @@ impl SimCamera {
             tip_from_camera: mission.robot.tip_from_camera,
             intrinsics: mission.robot.intrinsics,
             captures: 0,
+            faults: mission.execution.mask_faults.clone(),
         }
     }
 }

@@ -13,6 +13,7 @@ mod fleet;
 mod mission;
 mod perception;
 mod piper;
+mod recapture;
 mod replies;
 mod router;
 mod solver;

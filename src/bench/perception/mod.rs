@@ -5,13 +5,12 @@
 //! failures and the runtime, by tilt and by degradation. Every view draws from its own seed,
 //! so results do not depend on the number of threads.
 
-mod degrade;
 mod robustness;
 mod run;
 mod table;
 mod views;
 
-pub use degrade::{Degradation, degrade};
+pub use crate::sim::{Degradation, degrade};
 pub use robustness::{Bin, Tail, gross, reliability, tails};
 pub use run::{
     Method, PerceptionBench, PerceptionRun, Record, evaluate, paper_settings, run_perception_bench,

@@ -6,9 +6,9 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use super::degrade::Degradation;
 use crate::observe::orthonormal_pair;
 use crate::robot::{Intrinsics, Iso};
+use crate::sim::Degradation;
 use crate::sim::{GroundTruth, RenderBox, RenderScene, RenderTube, Rendered};
 
 /// The ASTM pipe: inner and outer radius, depth, m.

@@ -1,4 +1,4 @@
-//! The `execution:` section: the simulated platform's tracking error.
+//! The `execution:` section: the simulated platform's tracking error and segmenter faults.
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -19,6 +19,29 @@ pub struct ExecutionSpec {
     pub rng_seed: u64,
     /// Playback speed of the simulated platform: 1 is real time, 0 replays instantly.
     pub realtime_factor: f64,
+    /// A real segmenter's faults in the simulated camera's masks (none by default).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mask_faults: Option<MaskFaultsSpec>,
+}
+
+/// A learned segmenter's faults, all at once (bench-perception's `combined` set: masks eroded
+/// or dilated by 1–3 px, a leak blob at the rim, 3–6 holes, an occluder on a quarter of the
+/// images), in the named targets' masks of the simulated camera's first captures.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MaskFaultsSpec {
+    /// The targets whose masks carry the faults (ids).
+    pub targets: Vec<String>,
+    /// How many captures, from the first, carry them (the survey capture is the first).
+    #[serde(default = "one")]
+    pub captures: u64,
+    /// Seed of the faults; capture `i` uses `seed + i`.
+    #[serde(default = "one")]
+    pub seed: u64,
+}
+
+fn one() -> u64 {
+    1
 }
 
 impl Default for ExecutionSpec {
@@ -29,6 +52,7 @@ impl Default for ExecutionSpec {
             bias: e.bias.into_iter().map(Angle).collect(),
             rng_seed: e.rng_seed,
             realtime_factor: e.realtime_factor,
+            mask_faults: None,
         }
     }
 }

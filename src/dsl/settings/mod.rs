@@ -10,6 +10,6 @@ mod solver;
 
 pub use bench::{BenchSpec, CavityDims};
 pub use dispatch::DispatchSpec;
-pub use execution::ExecutionSpec;
+pub use execution::{ExecutionSpec, MaskFaultsSpec};
 pub use planner::PlannerSpec;
 pub use solver::{RefineSpec, SolverSpec};
