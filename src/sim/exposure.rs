@@ -6,6 +6,7 @@ use image::{ImageBuffer, Rgb, RgbImage};
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
 
 use crate::robot::{Response, Sensor};
 
@@ -19,35 +20,190 @@ pub(super) fn subsamples(n: u32) -> Vec<(f64, f64)> {
 /// Linear intensity, 0–1 per channel.
 pub(super) type Radiance = ImageBuffer<Rgb<f32>, Vec<f32>>;
 
+/// The sensor noise of one image: a seeded stream of standard normals, one per channel value
+/// in pixel order (drawn apart from the rays, so it can be drawn while they are cast).
+pub(super) fn sensor_noise(seed: u64, values: usize) -> Vec<f64> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    (0..values)
+        .map(|_| StandardNormal.sample(&mut rng))
+        .collect()
+}
+
 /// The 8-bit image a sensor delivers from linear intensity: the optics' blur, the response
-/// curve, then noise (σ in grey levels, seeded) and quantization.
+/// curve, then noise (σ in grey levels, times `noise`, [`sensor_noise`]) and quantization.
 pub(super) fn expose(
     radiance: Radiance,
     sensor: &Sensor,
     response: Response,
-    seed: u64,
+    noise: &[f64],
 ) -> RgbImage {
     let radiance = if sensor.blur_px > 0.0 {
-        imageproc::filter::gaussian_blur_f32(&radiance, sensor.blur_px as f32)
+        blur(&radiance, sensor.blur_px as f32)
     } else {
         radiance
     };
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut rgb = RgbImage::new(radiance.width(), radiance.height());
-    for (out, linear) in rgb.pixels_mut().zip(radiance.pixels()) {
-        *out = Rgb(linear.0.map(|l| {
-            let n: f64 = StandardNormal.sample(&mut rng);
-            (255.0 * response.encode(f64::from(l)) + n * sensor.noise)
-                .round()
-                .clamp(0.0, 255.0) as u8
-        }));
+    let (w, h) = radiance.dimensions();
+    let curve = Curve::of(response);
+    let pixels: Vec<u8> = radiance
+        .as_raw()
+        .par_iter()
+        .zip(noise)
+        .map(|(&l, n)| quantize(curve.grey(f64::from(l)) + n * sensor.noise))
+        .collect();
+    RgbImage::from_raw(w, h, pixels).expect("three channels per pixel")
+}
+
+/// `x.round().clamp(0.0, 255.0) as u8` without a call into libm.
+fn quantize(x: f64) -> u8 {
+    if x <= 0.0 {
+        0
+    } else if x >= 255.0 {
+        255
+    } else {
+        (x + 0.5) as u8
     }
-    rgb
+}
+
+/// Entries of the sRGB table: linear interpolation between them is within 10⁻⁴ grey levels
+/// of the curve (h²/8 · max |f''|, largest where the power segment starts), so a rounding
+/// changes only for values that close to a half grey level.
+const SRGB_TABLE: usize = 1 << 16;
+
+/// The response curve on the 0–255 scale: sRGB from a table (the default response, and a
+/// `powf` per channel value is a third of an image's exposure), the others exact.
+enum Curve {
+    Table(&'static [f64]),
+    Exact(Response),
+}
+
+impl Curve {
+    fn of(response: Response) -> Self {
+        static SRGB: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+        match response {
+            Response::Srgb => Self::Table(SRGB.get_or_init(|| {
+                (0..=SRGB_TABLE)
+                    .map(|i| 255.0 * Response::Srgb.encode(i as f64 / SRGB_TABLE as f64))
+                    .collect()
+            })),
+            other => Self::Exact(other),
+        }
+    }
+
+    /// 255 × the encoded grey level of linear intensity `l`.
+    fn grey(&self, l: f64) -> f64 {
+        match self {
+            Self::Exact(response) => 255.0 * response.encode(l),
+            Self::Table(table) => {
+                let at = l.clamp(0.0, 1.0) * SRGB_TABLE as f64;
+                let i = (at as usize).min(SRGB_TABLE - 1);
+                let f = at - i as f64;
+                table[i] + f * (table[i + 1] - table[i])
+            }
+        }
+    }
+}
+
+/// `imageproc::filter::gaussian_blur_f32`, bit for bit (its kernel, its edge clamping, its
+/// order of summation in f32), with the rows in parallel.
+fn blur(image: &Radiance, sigma: f32) -> Radiance {
+    let kernel = gaussian_kernel(sigma);
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let half = kernel.len() / 2;
+    let at = |i: usize, tap: usize, n: usize| (i + tap).saturating_sub(half).min(n - 1);
+    let mut across = vec![0f32; 3 * w * h];
+    across
+        .par_chunks_mut(3 * w)
+        .zip(image.as_raw().par_chunks(3 * w))
+        .for_each(|(out, row)| {
+            for x in 0..w {
+                let interior = x >= half && x + half < w;
+                for c in 0..3 {
+                    let mut acc = 0f32;
+                    if interior {
+                        let window = &row[3 * (x - half) + c..];
+                        for (tap, k) in kernel.iter().enumerate() {
+                            acc += window[3 * tap] * k;
+                        }
+                    } else {
+                        for (tap, k) in kernel.iter().enumerate() {
+                            acc += row[3 * at(x, tap, w) + c] * k;
+                        }
+                    }
+                    out[3 * x + c] = acc;
+                }
+            }
+        });
+    let mut down = vec![0f32; 3 * w * h];
+    down.par_chunks_mut(3 * w).enumerate().for_each(|(y, out)| {
+        let rows: Vec<&[f32]> = (0..kernel.len())
+            .map(|tap| &across[3 * w * at(y, tap, h)..][..3 * w])
+            .collect();
+        for (i, value) in out.iter_mut().enumerate() {
+            let mut acc = 0f32;
+            for (row, k) in rows.iter().zip(&kernel) {
+                acc += row[i] * k;
+            }
+            *value = acc;
+        }
+    });
+    Radiance::from_raw(image.width(), image.height(), down).expect("three channels per pixel")
+}
+
+/// imageproc's Gaussian kernel: radius ⌈2σ⌉, normalized in f32.
+fn gaussian_kernel(sigma: f32) -> Vec<f32> {
+    let radius = (2.0 * sigma).ceil() as usize;
+    let pdf = |x: f32| {
+        (sigma * (2.0 * std::f32::consts::PI).sqrt()).recip()
+            * (-x.powi(2) / (2.0 * sigma.powi(2))).exp()
+    };
+    let mut kernel = vec![0.0; 2 * radius + 1];
+    for i in 0..=radius {
+        kernel[radius + i] = pdf(i as f32);
+        kernel[radius - i] = pdf(i as f32);
+    }
+    let sum: f32 = kernel.iter().sum();
+    kernel.iter_mut().for_each(|k| *k /= sum);
+    kernel
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn exposed(radiance: Radiance, sensor: &Sensor, response: Response, seed: u64) -> RgbImage {
+        let noise = sensor_noise(seed, radiance.len());
+        expose(radiance, sensor, response, &noise)
+    }
+
+    #[test]
+    fn the_srgb_table_is_the_curve_within_a_fraction_of_a_grey_level() {
+        let table = Curve::of(Response::Srgb);
+        let worst = (0..=200_000)
+            .map(|i| {
+                let l = f64::from(i) / 200_000.0;
+                (table.grey(l) - 255.0 * Response::Srgb.encode(l)).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-4, "{worst} grey levels");
+        assert_eq!(quantize(-3.0), 0);
+        assert_eq!(quantize(254.6), 255);
+        assert_eq!(quantize(300.0), 255);
+        assert_eq!(quantize(17.49), 17);
+        assert_eq!(quantize(17.5), 18);
+    }
+
+    #[test]
+    fn the_parallel_blur_is_imageprocs_bit_for_bit() {
+        let image = Radiance::from_fn(37, 23, |x, y| {
+            let v = ((x * 7919 + y * 104_729) % 1000) as f32 / 1000.0;
+            Rgb([v, 1.0 - v, (v * 3.0) % 1.0])
+        });
+        for sigma in [0.6, 1.0, 2.5] {
+            let ours = blur(&image, sigma);
+            let theirs = imageproc::filter::gaussian_blur_f32(&image, sigma);
+            assert_eq!(ours.as_raw(), theirs.as_raw(), "σ = {sigma}");
+        }
+    }
 
     /// A vertical step from linear intensity 0.05 to 0.6 at x = 20, 40 × 8 px.
     fn step() -> Radiance {
@@ -66,13 +222,13 @@ mod tests {
     fn the_grey_levels_are_the_response_curve_of_the_intensity() {
         let ramp = Radiance::from_fn(256, 1, |x, _| Rgb([x as f32 / 255.0; 3]));
         for response in [Response::Srgb, Response::Linear, Response::Gamma(2.2)] {
-            let image = expose(ramp.clone(), &quiet(), response, 1);
+            let image = exposed(ramp.clone(), &quiet(), response, 1);
             for (x, _, p) in image.enumerate_pixels() {
                 let expected = (255.0 * response.encode(f64::from(x) / 255.0)).round();
                 assert_eq!(f64::from(p.0[0]), expected, "{response:?} at {x}");
             }
         }
-        let srgb = expose(ramp, &quiet(), Response::Srgb, 1);
+        let srgb = exposed(ramp, &quiet(), Response::Srgb, 1);
         assert!(srgb.get_pixel(50, 0).0[0] > 120, "sRGB lifts the mid-tones");
     }
 
@@ -84,16 +240,16 @@ mod tests {
                 .max()
                 .unwrap_or(0)
         };
-        let sharp = expose(step(), &quiet(), Response::Linear, 1);
+        let sharp = exposed(step(), &quiet(), Response::Linear, 1);
         let blurred = Sensor {
             blur_px: 1.5,
             ..quiet()
         };
-        let soft = expose(step(), &blurred, Response::Linear, 1);
+        let soft = exposed(step(), &blurred, Response::Linear, 1);
         assert_eq!(steepest(&sharp), 140);
         assert!(steepest(&soft) < 60, "{}", steepest(&soft));
         // Blurred in linear light: the middle of the ramp is the mean of the two intensities.
-        let mid = expose(step(), &blurred, Response::Srgb, 1);
+        let mid = exposed(step(), &blurred, Response::Srgb, 1);
         let halfway = 255.0 * Response::Srgb.encode(0.325);
         let between =
             (f64::from(mid.get_pixel(19, 4).0[0]) + f64::from(mid.get_pixel(20, 4).0[0])) / 2.0;
@@ -108,9 +264,9 @@ mod tests {
             ..Sensor::default()
         };
         let flat = Radiance::from_fn(64, 64, |_, _| Rgb([0.4; 3]));
-        let a = expose(flat.clone(), &noisy, Response::Linear, 5);
-        assert_eq!(a, expose(flat.clone(), &noisy, Response::Linear, 5));
-        assert_ne!(a, expose(flat, &noisy, Response::Linear, 6));
+        let a = exposed(flat.clone(), &noisy, Response::Linear, 5);
+        assert_eq!(a, exposed(flat.clone(), &noisy, Response::Linear, 5));
+        assert_ne!(a, exposed(flat, &noisy, Response::Linear, 6));
         let values: Vec<f64> = a.pixels().map(|p| f64::from(p.0[1])).collect();
         let mean = values.iter().sum::<f64>() / values.len() as f64;
         let sd =

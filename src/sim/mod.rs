@@ -5,6 +5,8 @@
 mod arm;
 mod exposure;
 mod faults;
+mod pixels;
+mod raycast;
 mod render;
 mod scene;
 

@@ -6,12 +6,12 @@
 //! gets its body mask and opening mask (what an instance segmenter would give) and its ground
 //! truth in the camera frame.
 
-use image::{GrayImage, Luma, Rgb, RgbImage};
-use nalgebra::{Point3, Vector3};
-use rayon::prelude::*;
+use image::{GrayImage, RgbImage};
+use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::exposure::{Radiance, expose, subsamples};
+use super::exposure::{expose, sensor_noise};
+use super::raycast::{Part, Sphere, TubeShape, box_hit, tube_hit, unit};
 use crate::robot::{Intrinsics, Iso};
 
 /// A capped tube: opening at the frame origin, axis along local +z, bottom at `z = length`.
@@ -55,50 +55,132 @@ impl RenderTube {
     }
 }
 
-/// What every ray of one render reuses: the inverse poses and the tubes' bounding spheres.
-struct Prepared {
-    box_from_base: Vec<Iso>,
-    tube_from_base: Vec<Iso>,
+/// What every ray of one render reuses: each primitive's frame as seen from the camera, and
+/// each tube's bounding sphere with the image rectangle it projects into.
+pub(super) struct Prepared {
+    boxes: Vec<Frame>,
+    tubes: Vec<Frame>,
     spheres: Vec<Sphere>,
+    /// Per tube: the pixels (`u0, v0, u1, v1`) outside which no ray can meet its sphere.
+    pub(super) rects: Vec<[f64; 4]>,
+    /// Per box: the pixels outside which no ray can meet it.
+    box_rects: Vec<[f64; 4]>,
 }
 
-impl Prepared {
-    fn new(scene: &RenderScene) -> Self {
+/// A primitive's frame: the camera's position in it and the rotation into it.
+struct Frame {
+    origin: Vector3<f64>,
+    rotation: Matrix3<f64>,
+}
+
+impl Frame {
+    fn new(local_from_base: &Iso, camera: &Vector3<f64>) -> Self {
         Self {
-            box_from_base: scene
-                .boxes
-                .iter()
-                .map(|b| b.base_from_box.inverse())
-                .collect(),
-            tube_from_base: scene
-                .tubes
-                .iter()
-                .map(|t| t.base_from_tube.inverse())
-                .collect(),
-            spheres: scene
-                .tubes
-                .iter()
-                .map(RenderTube::bounding_sphere)
-                .collect(),
+            origin: local_from_base
+                .transform_point(&Point3::from(*camera))
+                .coords,
+            rotation: *local_from_base.rotation.matrix(),
         }
     }
 }
 
-/// A bounding sphere.
-#[derive(Clone, Copy, Debug)]
-struct Sphere {
-    centre: Vector3<f64>,
-    radius2: f64,
+impl Prepared {
+    pub(super) fn new(scene: &RenderScene, base_from_camera: &Iso, k: &Intrinsics) -> Self {
+        let camera = base_from_camera.translation.vector;
+        let camera_from_base = base_from_camera.inverse();
+        let spheres: Vec<Sphere> = scene
+            .tubes
+            .iter()
+            .map(RenderTube::bounding_sphere)
+            .collect();
+        Self {
+            boxes: scene
+                .boxes
+                .iter()
+                .map(|b| Frame::new(&b.base_from_box.inverse(), &camera))
+                .collect(),
+            tubes: scene
+                .tubes
+                .iter()
+                .map(|t| Frame::new(&t.base_from_tube.inverse(), &camera))
+                .collect(),
+            rects: spheres
+                .iter()
+                .map(|s| {
+                    let r = s.radius2.sqrt();
+                    let cube = box_corners(
+                        Iso::translation(s.centre.x, s.centre.y, s.centre.z),
+                        Vector3::repeat(r),
+                    );
+                    projected_rect(cube, &camera_from_base, k)
+                })
+                .collect(),
+            box_rects: scene
+                .boxes
+                .iter()
+                .map(|b| projected_rect(box_corners(b.base_from_box, b.half), &camera_from_base, k))
+                .collect(),
+            spheres,
+        }
+    }
+
+    /// Whether the ray through `(u, v)` in direction `dir` (base frame) may meet tube `i`.
+    fn may_hit(&self, i: usize, at: (f64, f64), camera: &Vector3<f64>, dir: &Vector3<f64>) -> bool {
+        inside(&self.rects[i], at) && self.spheres[i].may_hit(camera, dir)
+    }
 }
 
-impl Sphere {
-    /// Whether the ray `o + t d` (unit `d`, t ≥ 0) can meet the sphere.
-    fn may_hit(&self, o: &Vector3<f64>, d: &Vector3<f64>) -> bool {
-        let oc = self.centre - o;
-        let along = oc.dot(d);
-        let off2 = oc.norm_squared() - along * along;
-        off2 <= self.radius2 && (along >= 0.0 || oc.norm_squared() <= self.radius2)
+/// The image rectangle containing the projection of the convex hull of `corners` (base
+/// frame): that of the projected corners (the projection of a convex set in front of the
+/// camera is the hull of its corners'), one pixel wider; the whole plane when a corner is not
+/// in front.
+fn projected_rect(
+    corners: impl Iterator<Item = Point3<f64>>,
+    camera_from_base: &Iso,
+    k: &Intrinsics,
+) -> [f64; 4] {
+    let mut rect = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for corner in corners {
+        let p = camera_from_base.transform_point(&corner);
+        if p.z <= 1e-6 {
+            return [
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+            ];
+        }
+        let (u, v) = (k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy);
+        rect = [
+            rect[0].min(u),
+            rect[1].min(v),
+            rect[2].max(u),
+            rect[3].max(v),
+        ];
     }
+    [rect[0] - 1.0, rect[1] - 1.0, rect[2] + 1.0, rect[3] + 1.0]
+}
+
+/// The eight corners of a box of half extents `half` at `pose`.
+fn box_corners(pose: Iso, half: Vector3<f64>) -> impl Iterator<Item = Point3<f64>> {
+    (0..8).map(move |corner: u32| {
+        let sign = |bit: u32, h: f64| if corner & (1 << bit) == 0 { -h } else { h };
+        pose.transform_point(&Point3::new(
+            sign(0, half.x),
+            sign(1, half.y),
+            sign(2, half.z),
+        ))
+    })
+}
+
+/// Whether `(u, v)` lies in `rect`.
+fn inside(rect: &[f64; 4], (u, v): (f64, f64)) -> bool {
+    (rect[0]..=rect[2]).contains(&u) && (rect[1]..=rect[3]).contains(&v)
 }
 
 /// A box (fixture beam, table) in the base frame.
@@ -128,8 +210,44 @@ pub struct RenderScene {
     pub seed: u64,
 }
 
-/// One ray's colour, the tube it hits and the tube it enters through the aperture.
-type Sample = ([f64; 3], Option<usize>, Option<usize>);
+/// What one ray sees: its colour, the tube it hits, the tube it enters through the aperture,
+/// and the surface it hits ([`Surface::key`]: a pixel whose neighbourhood sees one surface is
+/// shaded smoothly).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct Sample {
+    pub(super) colour: [f64; 3],
+    pub(super) body: Option<u32>,
+    pub(super) opening: Option<u32>,
+    pub(super) surface: u64,
+}
+
+/// A surface of the scene over which shading varies smoothly: no edge, no change of albedo.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Surface {
+    Background,
+    /// A box and the face (axis × 2 + positive side).
+    Box(usize, usize),
+    /// A tube, its part, whether the point is on the chart's ink, and whether the ray entered
+    /// through the aperture.
+    Tube(usize, Part, bool, bool),
+}
+
+impl Surface {
+    /// The surface as one number (equal for equal surfaces).
+    fn key(self) -> u64 {
+        match self {
+            Self::Background => 0,
+            Self::Box(index, face) => 1 << 62 | (index as u64) << 3 | face as u64,
+            Self::Tube(index, part, ink, opening) => {
+                2 << 62
+                    | (index as u64) << 5
+                    | (part as u64) << 2
+                    | u64::from(ink) << 1
+                    | u64::from(opening)
+            }
+        }
+    }
+}
 
 /// A tube's ground truth in the camera frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -162,6 +280,7 @@ enum Hit {
     Background,
     Box {
         index: usize,
+        face: usize,
         normal: Vector3<f64>,
     },
     Tube {
@@ -172,147 +291,70 @@ enum Hit {
     },
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Part {
-    Outer,
-    Rim,
-    Inner,
-    Bottom,
-    Cap,
+/// Whether a point of the bottom (tube frame) is on the Landolt C's ink.
+fn on_ink(local: &Vector3<f64>, t: &RenderTube) -> bool {
+    let rho = local.x.hypot(local.y) / t.inner;
+    let angle = (local.y.atan2(local.x) - t.gap_angle).rem_euclid(std::f64::consts::TAU);
+    let gap = !(0.35..=std::f64::consts::TAU - 0.35).contains(&angle);
+    (0.35..0.6).contains(&rho) && !gap
 }
 
-/// The smallest t > eps of the ray `o + t d` with the infinite cylinder x² + y² = r².
-fn cylinder_hits(o: &Vector3<f64>, d: &Vector3<f64>, r: f64) -> [f64; 2] {
-    let a = d.x * d.x + d.y * d.y;
-    let b = 2.0 * (o.x * d.x + o.y * d.y);
-    let c = o.x * o.x + o.y * o.y - r * r;
-    let disc = b * b - 4.0 * a * c;
-    if a < 1e-12 || disc < 0.0 {
-        return [f64::INFINITY; 2];
-    }
-    let s = disc.sqrt();
-    [(-b - s) / (2.0 * a), (-b + s) / (2.0 * a)]
-}
-
-/// First hit of a ray (tube frame) with a capped tube.
-fn tube_hit(
-    o: &Vector3<f64>,
-    d: &Vector3<f64>,
-    t: &RenderTube,
-) -> Option<(f64, Part, Vector3<f64>)> {
-    let eps = 1e-9;
-    let cap = t.length + (t.outer - t.inner);
-    let mut best: Option<(f64, Part, Vector3<f64>)> = None;
-    let mut consider = |tt: f64, part: Part, normal: Vector3<f64>| {
-        if tt > eps && best.is_none_or(|b| tt < b.0) {
-            best = Some((tt, part, normal));
-        }
-    };
-    for tt in cylinder_hits(o, d, t.outer) {
-        let p = o + d * tt;
-        if (0.0..=cap).contains(&p.z) {
-            consider(tt, Part::Outer, Vector3::new(p.x, p.y, 0.0).normalize());
-        }
-    }
-    for tt in cylinder_hits(o, d, t.inner) {
-        let p = o + d * tt;
-        if (0.0..=t.length).contains(&p.z) {
-            consider(tt, Part::Inner, -Vector3::new(p.x, p.y, 0.0).normalize());
-        }
-    }
-    if d.z.abs() > 1e-12 {
-        for (z, part, n, lo, hi) in [
-            (0.0, Part::Rim, -Vector3::z(), t.inner, t.outer),
-            (t.length, Part::Bottom, -Vector3::z(), 0.0, t.inner),
-            (cap, Part::Cap, Vector3::z(), 0.0, t.outer),
-        ] {
-            let tt = (z - o.z) / d.z;
-            let p = o + d * tt;
-            let rho = p.x.hypot(p.y);
-            if rho >= lo && rho <= hi {
-                consider(tt, part, n);
-            }
-        }
-    }
-    best
-}
-
-/// Ray–box (slab) intersection in the box frame: the entry distance and the face normal.
-fn box_hit(o: &Vector3<f64>, d: &Vector3<f64>, h: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
-    let (mut near, mut far) = (f64::NEG_INFINITY, f64::INFINITY);
-    let mut normal = Vector3::zeros();
-    for i in 0..3 {
-        if d[i].abs() < 1e-12 {
-            if o[i].abs() > h[i] {
-                return None;
-            }
-            continue;
-        }
-        let (mut t0, mut t1) = ((-h[i] - o[i]) / d[i], (h[i] - o[i]) / d[i]);
-        let mut n = Vector3::zeros();
-        n[i] = -d[i].signum();
-        if t0 > t1 {
-            std::mem::swap(&mut t0, &mut t1);
-        }
-        if t0 > near {
-            near = t0;
-            normal = n;
-        }
-        far = far.min(t1);
-    }
-    (near <= far && near > 1e-9).then_some((near, normal))
-}
-
-/// Albedo of a tube part at a local point (the bottom carries a Landolt C).
-fn tube_albedo(part: Part, local: &Vector3<f64>, t: &RenderTube) -> [f64; 3] {
+/// Albedo of a tube part (the bottom's `ink` is the Landolt C).
+fn tube_albedo(part: Part, ink: bool) -> [f64; 3] {
     match part {
         Part::Outer | Part::Cap => [0.30, 0.32, 0.36],
         Part::Rim => [0.80, 0.80, 0.82],
         Part::Inner => [0.55, 0.55, 0.58],
-        Part::Bottom => {
-            let rho = local.x.hypot(local.y) / t.inner;
-            let angle = (local.y.atan2(local.x) - t.gap_angle).rem_euclid(std::f64::consts::TAU);
-            let gap = !(0.35..=std::f64::consts::TAU - 0.35).contains(&angle);
-            if (0.35..0.6).contains(&rho) && !gap {
-                [0.05, 0.05, 0.05]
-            } else {
-                [0.95, 0.95, 0.92]
-            }
-        }
+        Part::Bottom if ink => [0.05, 0.05, 0.05],
+        Part::Bottom => [0.95, 0.95, 0.92],
     }
 }
 
 impl RenderScene {
-    fn trace(&self, prep: &Prepared, origin: &Vector3<f64>, dir: &Vector3<f64>) -> (f64, Hit) {
+    /// The first hit of the ray from the camera at `origin` through pixel position `at`.
+    fn trace(
+        &self,
+        prep: &Prepared,
+        at: (f64, f64),
+        origin: &Vector3<f64>,
+        dir: &Vector3<f64>,
+    ) -> (f64, Hit) {
         let mut best = (f64::INFINITY, Hit::Background);
-        for (index, (b, inv)) in self.boxes.iter().zip(&prep.box_from_base).enumerate() {
-            let o = inv.transform_point(&Point3::from(*origin)).coords;
-            let d = inv.rotation * dir;
+        for (index, (b, frame)) in self.boxes.iter().zip(&prep.boxes).enumerate() {
+            if !inside(&prep.box_rects[index], at) {
+                continue;
+            }
+            let d = frame.rotation * dir;
             // A pipe is mounted into the fixture: where its volume cuts a box, the box is
             // cut away (a tilted pipe's closed end sits half inside the beam's face).
-            if let Some((t, n)) = box_hit(&o, &d, &b.half)
+            if let Some((t, n, face)) = box_hit(&frame.origin, &d, &b.half)
                 && t < best.0
-                && !self.tubes.iter().zip(&prep.spheres).any(|(tube, sphere)| {
-                    sphere.may_hit(origin, dir) && tube.contains(&(origin + dir * t))
+                && !self.tubes.iter().enumerate().any(|(i, tube)| {
+                    prep.may_hit(i, at, origin, dir) && tube.contains(&(origin + dir * t))
                 })
             {
                 best = (
                     t,
                     Hit::Box {
                         index,
+                        face,
                         normal: b.base_from_box.rotation * n,
                     },
                 );
             }
         }
         for (index, tube) in self.tubes.iter().enumerate() {
-            if !prep.spheres[index].may_hit(origin, dir) {
+            if !prep.may_hit(index, at, origin, dir) {
                 continue;
             }
-            let inv = &prep.tube_from_base[index];
-            let o = inv.transform_point(&Point3::from(*origin)).coords;
-            let d = inv.rotation * dir;
-            if let Some((t, part, n)) = tube_hit(&o, &d, tube)
+            let frame = &prep.tubes[index];
+            let (o, d) = (frame.origin, frame.rotation * dir);
+            let shape = TubeShape {
+                inner: tube.inner,
+                outer: tube.outer,
+                length: tube.length,
+            };
+            if let Some((t, part, n)) = tube_hit(&o, &d, &shape)
                 && t < best.0
             {
                 let local = o + d * t;
@@ -334,15 +376,14 @@ impl RenderScene {
     /// opening disk before anything else.
     fn through_opening(
         &self,
-        origin: &Vector3<f64>,
+        prep: &Prepared,
         dir: &Vector3<f64>,
         index: usize,
         first: f64,
     ) -> bool {
         let tube = &self.tubes[index];
-        let inv = tube.base_from_tube.inverse();
-        let o = inv.transform_point(&Point3::from(*origin)).coords;
-        let d = inv.rotation * dir;
+        let frame = &prep.tubes[index];
+        let (o, d) = (frame.origin, frame.rotation * dir);
         if d.z.abs() < 1e-12 {
             return false;
         }
@@ -369,16 +410,16 @@ impl RenderScene {
         };
         let (mut diffuse, mut specular) = (0.0, 0.0);
         for (light, strength) in [(self.light, 0.75), (*camera, self.headlight)] {
-            let to_light = (light - point).normalize();
+            let to_light = unit(light - point);
             diffuse += strength * n.dot(&to_light).max(0.0);
-            specular += strength * n.dot(&(to_light - view).normalize()).max(0.0).powi(40) * 0.45;
+            specular += strength * n.dot(&unit(to_light - view)).max(0.0).powi(40) * 0.45;
         }
         let light = (0.25 + diffuse) * inside;
         albedo.map(|a| (a * light + specular * inside).clamp(0.0, 1.0))
     }
 
     /// What the ray through image position `(u, v)` sees.
-    fn sample(
+    pub(super) fn sample(
         &self,
         prep: &Prepared,
         base_from_camera: &Iso,
@@ -387,16 +428,25 @@ impl RenderScene {
         v: f64,
     ) -> Sample {
         let origin = base_from_camera.translation.vector;
-        let dir = (base_from_camera.rotation * k.ray(u, v)).normalize();
-        let (t, hit) = self.trace(prep, &origin, &dir);
+        let dir = unit(base_from_camera.rotation * k.ray(u, v));
+        let (t, hit) = self.trace(prep, (u, v), &origin, &dir);
         let point = origin + dir * t;
         match hit {
             Hit::Background => {
                 let g = 0.22 + 0.1 * (v / f64::from(k.height));
-                ([g, g * 1.05, g * 1.15], None, None)
+                Sample {
+                    colour: [g, g * 1.05, g * 1.15],
+                    body: None,
+                    opening: None,
+                    surface: Surface::Background.key(),
+                }
             }
-            Hit::Box { index, normal } => (
-                self.shade(
+            Hit::Box {
+                index,
+                face,
+                normal,
+            } => Sample {
+                colour: self.shade(
                     &point,
                     &normal,
                     &dir,
@@ -404,9 +454,10 @@ impl RenderScene {
                     self.boxes[index].colour,
                     1.0,
                 ),
-                None,
-                None,
-            ),
+                body: None,
+                opening: None,
+                surface: Surface::Box(index, face).key(),
+            },
             Hit::Tube {
                 index,
                 part,
@@ -420,62 +471,39 @@ impl RenderScene {
                     }
                     _ => 1.0,
                 };
+                let ink = part == Part::Bottom && on_ink(&local, tube);
                 let colour = self.shade(
                     &point,
                     &normal,
                     &dir,
                     &origin,
-                    tube_albedo(part, &local, tube),
+                    tube_albedo(part, ink),
                     inside,
                 );
-                let opening = self
-                    .through_opening(&origin, &dir, index, t)
-                    .then_some(index);
-                (colour, Some(index), opening)
+                let entered = self.through_opening(prep, &dir, index, t);
+                Sample {
+                    colour,
+                    body: Some(index as u32),
+                    opening: entered.then_some(index as u32),
+                    surface: Surface::Tube(index, part, ink, entered).key(),
+                }
             }
         }
     }
 
     /// Renders the view of a camera at `base_from_camera`. Pixel `(x, y)` is centred on image
-    /// position `(x, y)` (OpenCV's convention) and integrates `k.sensor.supersampling`² rays,
-    /// so edges are anti-aliased as a real sensor's are; a mask takes a pixel when at least
+    /// position `(x, y)` (OpenCV's convention) and integrates `k.sensor.supersampling`² rays
+    /// where it matters (see `cast`), so edges are anti-aliased as a real sensor's are; a mask takes a pixel when at least
     /// half its rays agree. The image is then exposed as `k.sensor` and `k.response` say.
     pub fn render(&self, base_from_camera: &Iso, k: &Intrinsics) -> Rendered {
-        let (w, h) = (k.width, k.height);
-        let prep = Prepared::new(self);
-        let offsets = subsamples(k.sensor.supersampling);
-        let pixels: Vec<Sample> = (0..w * h)
-            .into_par_iter()
-            .map(|i| {
-                let (u, v) = (f64::from(i % w), f64::from(i / w));
-                let samples: Vec<Sample> = offsets
-                    .iter()
-                    .map(|(du, dv)| self.sample(&prep, base_from_camera, k, u + du, v + dv))
-                    .collect();
-                let colour = [0, 1, 2]
-                    .map(|c| samples.iter().map(|s| s.0[c]).sum::<f64>() / samples.len() as f64);
-                let vote = |pick: fn(&Sample) -> Option<usize>| {
-                    samples.iter().filter_map(pick).find(|&t| {
-                        2 * samples.iter().filter(|s| pick(s) == Some(t)).count() >= samples.len()
-                    })
-                };
-                (colour, vote(|s| s.1), vote(|s| s.2))
-            })
-            .collect();
-        let mut radiance = Radiance::new(w, h);
-        let mut body: Vec<GrayImage> = self.tubes.iter().map(|_| GrayImage::new(w, h)).collect();
-        let mut opening: Vec<GrayImage> = self.tubes.iter().map(|_| GrayImage::new(w, h)).collect();
-        for (i, (colour, b, o)) in pixels.iter().enumerate() {
-            let (x, y) = (i as u32 % w, i as u32 / w);
-            radiance.put_pixel(x, y, Rgb(colour.map(|c| c as f32)));
-            if let Some(b) = b {
-                body[*b].put_pixel(x, y, Luma([255]));
-            }
-            if let Some(o) = o {
-                opening[*o].put_pixel(x, y, Luma([255]));
-            }
-        }
-        let rgb = expose(radiance, &k.sensor, k.response, self.seed);
+        let prep = Prepared::new(self, base_from_camera, k);
+        let values = 3 * k.width as usize * k.height as usize;
+        // The noise is one sequential stream: drawn while the rays are cast.
+        let (noise, (radiance, body, opening)) = rayon::join(
+            || sensor_noise(self.seed, values),
+            || self.cast(&prep, base_from_camera, k),
+        );
+        let rgb = expose(radiance, &k.sensor, k.response, &noise);
         let camera_from_base = base_from_camera.inverse();
         let truth = self
             .tubes

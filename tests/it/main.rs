@@ -14,6 +14,7 @@ mod mission;
 mod perception;
 mod piper;
 mod recapture;
+mod render;
 mod replies;
 mod router;
 mod solver;
