@@ -37,19 +37,26 @@ pub(super) fn expose(
     response: Response,
     noise: &[f64],
 ) -> RgbImage {
-    let radiance = if sensor.blur_px > 0.0 {
-        blur(&radiance, sensor.blur_px as f32)
-    } else {
-        radiance
-    };
     let (w, h) = radiance.dimensions();
     let curve = Curve::of(response);
-    let pixels: Vec<u8> = radiance
-        .as_raw()
-        .par_iter()
-        .zip(noise)
-        .map(|(&l, n)| quantize(curve.grey(f64::from(l)) + n * sensor.noise))
-        .collect();
+    let row = 3 * w as usize;
+    let mut pixels = vec![0u8; radiance.len()];
+    // The vertical pass of the blur, the curve, the noise and quantization in one pass.
+    let blur = (sensor.blur_px > 0.0).then(|| Blur::new(&radiance, sensor.blur_px as f32));
+    pixels
+        .par_chunks_mut(row)
+        .zip(noise.par_chunks(row))
+        .enumerate()
+        .for_each(|(y, (out, noise))| {
+            let mut linear = vec![0f32; row];
+            match &blur {
+                Some(b) => b.down(y, &mut linear),
+                None => linear.copy_from_slice(&radiance.as_raw()[y * row..][..row]),
+            }
+            for ((o, &l), n) in out.iter_mut().zip(&linear).zip(noise) {
+                *o = quantize(curve.grey(f64::from(l)) + n * sensor.noise);
+            }
+        });
     RgbImage::from_raw(w, h, pixels).expect("three channels per pixel")
 }
 
@@ -104,49 +111,70 @@ impl Curve {
 }
 
 /// `imageproc::filter::gaussian_blur_f32`, bit for bit (its kernel, its edge clamping, its
-/// order of summation in f32), with the rows in parallel.
-fn blur(image: &Radiance, sigma: f32) -> Radiance {
-    let kernel = gaussian_kernel(sigma);
-    let (w, h) = (image.width() as usize, image.height() as usize);
-    let half = kernel.len() / 2;
-    let at = |i: usize, tap: usize, n: usize| (i + tap).saturating_sub(half).min(n - 1);
-    let mut across = vec![0f32; 3 * w * h];
-    across
-        .par_chunks_mut(3 * w)
-        .zip(image.as_raw().par_chunks(3 * w))
-        .for_each(|(out, row)| {
-            for x in 0..w {
-                let interior = x >= half && x + half < w;
-                for c in 0..3 {
-                    let mut acc = 0f32;
-                    if interior {
-                        let window = &row[3 * (x - half) + c..];
-                        for (tap, k) in kernel.iter().enumerate() {
-                            acc += window[3 * tap] * k;
+/// order of summation in f32), with the rows in parallel: the horizontal pass up front, the
+/// vertical one a row at a time ([`Blur::down`]).
+struct Blur {
+    kernel: Vec<f32>,
+    across: Vec<f32>,
+    w: usize,
+    h: usize,
+}
+
+impl Blur {
+    fn new(image: &Radiance, sigma: f32) -> Self {
+        let kernel = gaussian_kernel(sigma);
+        let (w, h) = (image.width() as usize, image.height() as usize);
+        let half = kernel.len() / 2;
+        let mut across = vec![0f32; 3 * w * h];
+        across
+            .par_chunks_mut(3 * w)
+            .zip(image.as_raw().par_chunks(3 * w))
+            .for_each(|(out, row)| {
+                for x in 0..w {
+                    let interior = x >= half && x + half < w;
+                    for c in 0..3 {
+                        let mut acc = 0f32;
+                        if interior {
+                            let window = &row[3 * (x - half) + c..];
+                            for (tap, k) in kernel.iter().enumerate() {
+                                acc += window[3 * tap] * k;
+                            }
+                        } else {
+                            for (tap, k) in kernel.iter().enumerate() {
+                                acc += row[3 * clamped(x, tap, half, w) + c] * k;
+                            }
                         }
-                    } else {
-                        for (tap, k) in kernel.iter().enumerate() {
-                            acc += row[3 * at(x, tap, w) + c] * k;
-                        }
+                        out[3 * x + c] = acc;
                     }
-                    out[3 * x + c] = acc;
                 }
-            }
-        });
-    let mut down = vec![0f32; 3 * w * h];
-    down.par_chunks_mut(3 * w).enumerate().for_each(|(y, out)| {
-        let rows: Vec<&[f32]> = (0..kernel.len())
-            .map(|tap| &across[3 * w * at(y, tap, h)..][..3 * w])
+            });
+        Self {
+            kernel,
+            across,
+            w,
+            h,
+        }
+    }
+
+    /// Row `y` of the blurred image.
+    fn down(&self, y: usize, out: &mut [f32]) {
+        let (row, half) = (3 * self.w, self.kernel.len() / 2);
+        let rows: Vec<&[f32]> = (0..self.kernel.len())
+            .map(|tap| &self.across[row * clamped(y, tap, half, self.h)..][..row])
             .collect();
         for (i, value) in out.iter_mut().enumerate() {
             let mut acc = 0f32;
-            for (row, k) in rows.iter().zip(&kernel) {
-                acc += row[i] * k;
+            for (r, k) in rows.iter().zip(&self.kernel) {
+                acc += r[i] * k;
             }
             *value = acc;
         }
-    });
-    Radiance::from_raw(image.width(), image.height(), down).expect("three channels per pixel")
+    }
+}
+
+/// The index `i + tap - half`, clamped to `0..n` (the image's edge repeats).
+fn clamped(i: usize, tap: usize, half: usize, n: usize) -> usize {
+    (i + tap).saturating_sub(half).min(n - 1)
 }
 
 /// imageproc's Gaussian kernel: radius ⌈2σ⌉, normalized in f32.
@@ -199,9 +227,15 @@ mod tests {
             Rgb([v, 1.0 - v, (v * 3.0) % 1.0])
         });
         for sigma in [0.6, 1.0, 2.5] {
-            let ours = blur(&image, sigma);
+            let b = Blur::new(&image, sigma);
+            let mut ours = Vec::new();
+            for y in 0..image.height() as usize {
+                let mut row = vec![0f32; 3 * image.width() as usize];
+                b.down(y, &mut row);
+                ours.extend(row);
+            }
             let theirs = imageproc::filter::gaussian_blur_f32(&image, sigma);
-            assert_eq!(ours.as_raw(), theirs.as_raw(), "σ = {sigma}");
+            assert_eq!(&ours, theirs.as_raw(), "σ = {sigma}");
         }
     }
 

@@ -137,14 +137,14 @@ impl RenderScene {
                 }
             });
         let at = |gx: usize, gy: usize| &coarse[gy * nx + gx];
-        // A cell is smooth when the corners of it and its neighbours all see one flat surface.
+        // A cell is smooth when its four corners see one flat surface.
         let smooth: Vec<bool> = (0..ny.saturating_sub(1) * nx.saturating_sub(1))
             .into_par_iter()
             .map(|c| {
                 let (gx, gy) = (c % (nx - 1), c / (nx - 1));
                 let key = at(gx, gy).surface;
-                let (i0, i1) = (gx.saturating_sub(1), (gx + 2).min(nx - 1));
-                let (j0, j1) = (gy.saturating_sub(1), (gy + 2).min(ny - 1));
+                let (i0, i1) = (gx, gx + 1);
+                let (j0, j1) = (gy, gy + 1);
                 flat(key)
                     && (j0..=j1).all(|j| {
                         coarse[j * nx + i0..=j * nx + i1]
