@@ -30,6 +30,9 @@ observation:
   # state, so the search does not return views whose fingers touch a pipe (more than the
   # planner's 5 mm padding, which grows boxes by up to 5·√3 mm at their corners).
   clearance_min: 10 mm
+  # Beyond the paper: the task's outcome. Success also needs the bottom's chart read down to
+  # its 2 mm Landolt C, in the right direction (README, "Reading the chart").
+  read: { gap: 2 mm }
 
 # The fixture, in the world frame (the table top). The rail is 600 mm long; each pipe's
 # closed end sits on its front face at x = 0.60 m.
@@ -42,7 +45,13 @@ targets:
   - id: pipe_1                  # faces the robot's base, yawed 22°
     cavity: &astm { inner_diameter: 50 mm, outer_diameter: 60 mm, length: 55 mm }
     source: { capture: { posture: survey } }
-    truth: { frame: world, opening: [0.5489, -0.2196, 0.17], axis: [0.9285, -0.3714, 0.0] }
+    truth:
+      frame: world
+      opening: [0.5489, -0.2196, 0.17]
+      axis: [0.9285, -0.3714, 0.0]
+      # One large C beside the 2 mm one the mission reads (the others get a default chart:
+      # C's of 3, 2, 1 and 0.5 mm in a row, their directions seeded by the id).
+      chart: { landolt: [{ gap: 6 mm, orientation: left, centre: [-7 mm, 0 mm] }, { gap: 2 mm, orientation: up_right, centre: [14 mm, 0 mm] }] }
   - id: pipe_2                  # faces the robot, tilted 20°: the opening looks down
     cavity: *astm
     source: { capture: { posture: survey } }
@@ -50,7 +59,12 @@ targets:
   - id: pipe_3                  # faces the robot straight on
     cavity: *astm
     source: { capture: { posture: survey } }
-    truth: { frame: world, opening: [0.545, 0.0, 0.17], axis: [1.0, 0.0, 0.0] }
+    truth:
+      frame: world
+      opening: [0.545, 0.0, 0.17]
+      axis: [1.0, 0.0, 0.0]
+      # The issue's chart: side by side, left to right, in the chart frame (up: world up).
+      chart: { landolt: [{ gap: 4 mm, orientation: up_left }, { gap: 2 mm, orientation: right }, { gap: 1 mm, orientation: down }] }
   - id: pipe_4                  # tilted 50°: the opening looks up toward the robot
     cavity: *astm
     source: { capture: { posture: survey } }

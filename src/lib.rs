@@ -6,7 +6,7 @@
 //! [`observe`] is the observation model of the paper (§III-D, §III-F), [`graph`], [`search`] and
 //! [`refine`] find the views, [`plan`] the motion, [`dispatch`] sends it to a platform's agent
 //! (the simulated arm of [`sim`] or a real driver behind [`dispatch::Driver`]), [`verify`]
-//! checks the measured state and [`report`] writes the evidence; [`pipeline`] runs the stages
+//! checks the measured state, [`read`] reads the chart at the bottom and [`report`] writes the evidence; [`pipeline`] runs the stages
 //! per target.
 //!
 //! # Embedding cylrun
@@ -58,6 +58,7 @@ pub mod pipeline;
 pub mod piper;
 pub mod plan;
 pub mod platform;
+pub mod read;
 pub mod refine;
 pub mod report;
 pub mod robot;

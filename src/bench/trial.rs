@@ -137,6 +137,8 @@ pub fn trial_target(
         constraints: mission.defaults.clone(),
         collide: true,
         truth: None,
+        chart: crate::observe::Chart::default(),
+        chart_up: nalgebra::Vector3::z(),
     };
     let camera =
         crate::observe::camera_fk(&mission.robot.chain, ctx.q0, &mission.robot.tip_from_camera);

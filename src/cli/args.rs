@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use super::MessageFormat;
-use super::{agent, agents, bench_fleet, bench_perception, driver, perceive};
+use super::{agent, agents, bench_fleet, bench_perception, driver, perceive, read};
 
 /// cylrun: inspect the bottom of cylindrical cavities with an eye-in-hand camera.
 ///
@@ -111,6 +111,8 @@ pub enum Command {
     },
     /// Estimate an opening's centre and axis from an image and its body and rim masks.
     Perceive(perceive::PerceiveArgs),
+    /// Perceive an opening in one image, rectify its bottom and read the Landolt C's there.
+    Read(read::ReadArgs),
     /// Serve one platform over Zenoh: check and execute plans on the simulated arm or a Piper.
     Agent(agent::AgentArgs),
     /// The AgileX Piper over CAN: diagnostics.

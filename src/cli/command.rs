@@ -5,8 +5,8 @@ use clap::Parser;
 use super::args::{Cli, Command, PiperCommand};
 use super::{Exit, Failure};
 use super::{
-    agent, agents, bench, bench_fleet, bench_perception, driver, perceive, render, run, schema,
-    self_collision, solve, validate,
+    agent, agents, bench, bench_fleet, bench_perception, driver, perceive, read, render, run,
+    schema, self_collision, solve, validate,
 };
 
 /// Parses the command line and runs the command.
@@ -59,6 +59,7 @@ fn command(cli: Cli) -> Result<Exit, Failure> {
         (Some(Command::Piper(PiperCommand::Bench(args))), _) => driver::bench(&args),
         (Some(Command::BenchFleet(args)), _) => bench_fleet::run(&args),
         (Some(Command::Perceive(args)), _) => perceive::run(&args),
+        (Some(Command::Read(args)), _) => read::run(&args),
         (Some(Command::BenchPerception(args)), _) => bench_perception::run(&args),
         (
             Some(Command::Render {

@@ -13,6 +13,7 @@ mod exit;
 mod failure;
 mod perceive;
 mod progress;
+mod read;
 mod render;
 mod run;
 mod schema;

@@ -4,6 +4,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use super::chart::{ChartSpec, ReadSpec};
 use super::common::{ObstacleSpec, PostureRef, RobotSpec};
 use super::platform::PlatformSpec;
 use super::settings::{BenchSpec, DispatchSpec, ExecutionSpec, PlannerSpec, SolverSpec};
@@ -116,7 +117,12 @@ pub struct TargetSpec {
     /// Simulation only: where the cavity really is. The simulated camera renders it, and the
     /// report verifies the achieved view against it, so perception error shows in the outcome.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub truth: Option<PoseSourceSpec>,
+    pub truth: Option<TruthSpec>,
+    /// The chart's up, a direction in the platform's world frame: projected onto the bottom
+    /// it is the chart frame's `up` (default world +z, or world +x for a cavity whose axis is
+    /// within 8° of vertical; README, "The chart frame").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chart_up: Option<[f64; 3]>,
 }
 
 fn yes() -> bool {
@@ -179,6 +185,36 @@ pub struct CaptureSourceSpec {
     pub retry_postures: Vec<String>,
 }
 
+/// Where a cavity really is (simulation), and what its bottom shows.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TruthSpec {
+    /// The frame `opening` and `axis` are expressed in.
+    pub frame: FrameKind,
+    /// For `frame: camera`: the posture at which the camera frame is taken.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub posture: Option<String>,
+    /// Centre of the opening.
+    pub opening: [Length; 3],
+    /// Axis of the cavity, pointing from the opening into the cavity (normalized at load).
+    pub axis: [f64; 3],
+    /// The chart on the bottom; without it the simulation draws a seeded default chart.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chart: Option<ChartSpec>,
+}
+
+impl TruthSpec {
+    /// The pose part.
+    pub fn pose(&self) -> PoseSourceSpec {
+        PoseSourceSpec {
+            frame: self.frame,
+            posture: self.posture.clone(),
+            opening: self.opening,
+            axis: self.axis,
+        }
+    }
+}
+
 /// An opening given in the spec.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -238,6 +274,9 @@ pub struct ObservationSpec {
     /// Optional hard term: the bottom must be close enough to resolve a Landolt-C gap.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub acuity: Option<AcuitySpec>,
+    /// Optional: success also requires the bottom's chart to be read down to this gap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub read: Option<ReadSpec>,
     /// Which V decides success: `aperture` (default, the paper's: rays clear the rim) or
     /// `in_image` (those rays' bottom points must also project inside the image, by
     /// `image_margin`; the search then keeps the whole bottom circle in the image).

@@ -4,6 +4,7 @@
 //! Input: YAML files (missions, platforms). Output: typed specs plus their sources, or every
 //! error found, each pointing at its YAML node. Values are parsed to SI once, here.
 
+mod chart;
 mod common;
 mod diagnostic;
 mod load;
@@ -14,6 +15,7 @@ mod settings;
 mod source_map;
 mod units;
 
+pub use chart::{ChartSpec, Layout, OptotypeSpec, ReadSpec};
 pub use common::{GeometrySpec, ObstacleSpec, PoseSpec, PostureRef, RobotSpec};
 pub use diagnostic::{
     Anchor, ErrorKind, SourceFile, SpecError, render_github, render_human, render_json,
@@ -22,6 +24,7 @@ pub use load::{Loaded, load_document, read_source};
 pub use mission::{
     AcuitySpec, CaptureSourceSpec, CavitySpec, FrameKind, GazeSpec, MissionSpec, ObservationSpec,
     PerceptionSourceSpec, PlatformRef, PoseSourceSpec, SourceSpec, StandoffSpec, TargetSpec,
+    TruthSpec,
 };
 pub use platform::{AgentLimitsSpec, DriverSpec, LimitsSpec, PlatformSpec};
 pub use schema::{

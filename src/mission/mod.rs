@@ -3,6 +3,7 @@
 //! into the base frame, resolves constraints, and checks every value against the semantic
 //! rules, collecting every error with its place in the YAML.
 
+mod chart;
 mod checks;
 mod compile;
 mod legs;

@@ -159,11 +159,58 @@ pub(super) fn compile_targets(
                 })
             }
         };
-        let truth = target
-            .truth
-            .as_ref()
-            .and_then(|t| pose_source(check, &format!("{at}/truth"), t, robot, world_from_base));
-        if let (Some(cavity), Some(source)) = (cavity, source) {
+        let truth = target.truth.as_ref().and_then(|t| {
+            pose_source(
+                check,
+                &format!("{at}/truth"),
+                &t.pose(),
+                robot,
+                world_from_base,
+            )
+        });
+        let chart = cavity.and_then(|c| {
+            let spec = target.truth.as_ref().and_then(|t| t.chart.as_ref());
+            super::chart::chart(
+                check,
+                &format!("{at}/truth/chart"),
+                &target.id,
+                spec,
+                c.inner_radius,
+            )
+        });
+        if let (Some(chart), Some(gap), Some(_)) = (&chart, constraints.read_gap_m, truth)
+            && !chart.optotypes.iter().any(|o| (o.gap - gap).abs() < 1e-9)
+        {
+            let gaps: Vec<String> = chart
+                .optotypes
+                .iter()
+                .map(|o| format!("{} mm", o.gap * 1e3))
+                .collect();
+            check.error(
+                ErrorKind::UnknownName,
+                &format!("{at}/truth"),
+                format!(
+                    "`observation.read` asks for the {} mm ring, but this bottom's chart has {}",
+                    gap * 1e3,
+                    gaps.join(", ")
+                ),
+                "a chart with an optotype of the gap read, or another `read.gap`",
+            );
+        }
+        let nominal_axis = truth.map(|(_, a)| a).or(match &source {
+            Some(TargetSource::Known { axis, .. }) => Some(*axis),
+            _ => None,
+        });
+        let chart_up = super::chart::chart_up(
+            check,
+            &format!("{at}/chart_up"),
+            target.chart_up,
+            nominal_axis.as_ref(),
+            world_from_base,
+        );
+        if let (Some(cavity), Some(source), Some(chart), Some(chart_up)) =
+            (cavity, source, chart, chart_up)
+        {
             targets.push(TargetTask {
                 id: target.id.clone(),
                 pointer: at,
@@ -172,6 +219,8 @@ pub(super) fn compile_targets(
                 constraints,
                 collide: target.collide,
                 truth,
+                chart,
+                chart_up,
             });
         }
     }
@@ -328,6 +377,11 @@ pub(super) fn constraints(
         if gap_ok && px_ok {
             c.bottom_depth_max_m = Some(fx * acuity.gap.si() / acuity.pixels);
         }
+    }
+    if let Some(read) = &spec.read
+        && check.positive(&format!("{at}/read/gap"), read.gap.si(), "the gap")
+    {
+        c.read_gap_m = Some(read.gap.si());
     }
     c
 }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use nalgebra::{Unit, Vector3};
 
 use crate::dsl::SourceFile;
-use crate::observe::{Constraints, Target};
+use crate::observe::{Chart, Constraints, Target};
 use crate::platform::Platform;
 use crate::robot::RobotModel;
 use crate::settings::{
@@ -116,6 +116,11 @@ pub struct TargetTask {
     pub collide: bool,
     /// Simulation only: the true opening and axis in the base frame.
     pub truth: Option<(Vector3<f64>, Unit<Vector3<f64>>)>,
+    /// The chart on the bottom: the truth's, else a default seeded by the id. The simulation
+    /// draws it; a reading is graded against it when the target has a truth.
+    pub chart: Chart,
+    /// The chart frame's reference direction, base frame (projected onto the bottom: `up`).
+    pub chart_up: Vector3<f64>,
 }
 
 /// How the target's opening and axis are known.

@@ -37,6 +37,9 @@ pub struct Constraints {
     /// Optional hard bound: largest camera-to-bottom depth for the acuity requirement, m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bottom_depth_max_m: Option<f64>,
+    /// Optional outcome: the bottom's chart must be read down to this gap, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub read_gap_m: Option<f64>,
     /// Which V decides success against V_min.
     #[serde(default)]
     pub visibility_model: VisibilityModel,
@@ -61,6 +64,7 @@ impl Default for Constraints {
             visibility_samples: 256,
             scene_clearance_min_m: None,
             bottom_depth_max_m: None,
+            read_gap_m: None,
             visibility_model: VisibilityModel::Aperture,
             image_margin_px: 0.0,
         }

@@ -4,10 +4,12 @@
 //!
 //! Inputs: a camera pose (from FK) and a [`Target`]; outputs: plain numbers. Pure functions.
 
+mod chart;
 mod geometry;
 mod target;
 mod visibility;
 
+pub use chart::{Chart, Optotype, chart_axes};
 pub use geometry::{
     Constraints, ObservationGeometry, VisibilityModel, gaze_error, gaze_error_of,
     observation_geometry, observation_geometry_of,

@@ -1,5 +1,5 @@
 //! The per-target pipeline of the main job: source → search → refine → plan → execute →
-//! verify, each stage returning a typed value that `report::target_report` turns into the
+//! verify → read, each stage returning a typed value that `report::target_report` turns into the
 //! target's record; and the pieces `cylrun solve` and the benchmarks use on their own.
 
 mod captures;
@@ -7,6 +7,7 @@ mod fleet;
 mod margin;
 mod motion;
 mod planning;
+mod reading;
 mod run;
 mod second_look;
 mod solve;

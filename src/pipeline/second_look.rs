@@ -4,6 +4,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::dispatch::CaptureResult;
 use crate::mission::TargetTask;
 use crate::observe::Target;
 use crate::report::{
@@ -22,6 +23,8 @@ pub(super) struct Look {
     pub capture_s: f64,
     /// What happens next.
     pub next: LookNext,
+    /// The capture at the first view (it shows the executed state unless the arm moved).
+    pub capture: Option<CaptureResult>,
 }
 
 /// What follows a second look.
@@ -60,17 +63,19 @@ impl Runner<'_> {
         let q = approach.achieved_joints_rad.clone();
         let label = format!("view-{}", task.id);
         let folder = self.image_folder("captures", &label);
-        let resolved = match self.capture(&label) {
+        let captured = self.capture(&label);
+        let resolved = match &captured {
             Ok(capture) => from_capture(
                 self.mission,
                 task,
-                &capture,
+                capture,
                 "first view",
                 &folder,
                 Some(first),
             ),
-            Err(why) => Resolved::failed(why),
+            Err(why) => Resolved::failed(why.clone()),
         };
+        let capture = captured.ok();
         let capture_s = source_started.elapsed().as_secs_f64();
         let bare = || {
             let robot = &self.mission.robot;
@@ -95,6 +100,7 @@ impl Runner<'_> {
                 record,
                 capture_s,
                 next: LookNext::KeepFirst,
+                capture: capture.clone(),
             }
         };
         let closer = match closer {
@@ -146,6 +152,7 @@ impl Runner<'_> {
                     closer,
                     set_aside: None,
                 },
+                capture,
             };
         }
         let visit = self.visit(task, closer.clone(), &q);
@@ -174,6 +181,7 @@ impl Runner<'_> {
             record,
             capture_s,
             next,
+            capture,
         }
     }
 }

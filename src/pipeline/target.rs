@@ -6,8 +6,8 @@ use std::time::Instant;
 use crate::mission::{TargetSource, TargetTask};
 use crate::observe::Target;
 use crate::report::{
-    CavityReport, LookDecision, MotionReport, Outcome, SecondLook, SourceFailed, TargetBase,
-    TargetEvidence, TargetReport, Verified, VisitEnd, target_report,
+    CavityReport, LookDecision, MotionReport, Outcome, SourceFailed, TargetBase, TargetEvidence,
+    TargetReport, Verified, VisitEnd, target_report,
 };
 use crate::robot::JointStateError;
 use crate::verify::{Verification, verify};
@@ -47,6 +47,7 @@ impl Runner<'_> {
             second_look: None,
             verified: None,
             final_image: None,
+            reading: None,
             source_s,
             total_s: 0.0,
         };
@@ -99,10 +100,16 @@ impl Runner<'_> {
                 ..
             }
         );
+        let mut at_view = None;
         if !second_look {
             e.visit = Some(first);
         } else {
             let look = self.second_look(task, &target, motion.clone(), e.perception.as_ref());
+            if look.record.decision != LookDecision::Moved {
+                at_view = look
+                    .capture
+                    .map(|c| (look.record.perception.images[0].clone(), c));
+            }
             e.source_s += look.capture_s;
             e.second_look = Some(look.record);
             match look.next {
@@ -127,33 +134,17 @@ impl Runner<'_> {
         }
         let end = Some(motion.achieved_joints_rad.clone());
         e.verified = self.verify(task, &target, &motion).ok();
-        e.final_image = self.final_image(task, e.second_look.as_ref());
+        let at_view = at_view.or_else(|| {
+            let started = Instant::now();
+            let capture = self.final_capture(task);
+            e.source_s += started.elapsed().as_secs_f64();
+            capture
+        });
+        if let Some((image, capture)) = at_view {
+            e.reading = Some(self.read(task, &target, &capture, &image));
+            e.final_image = (!image.is_empty()).then_some(image);
+        }
         end
-    }
-
-    /// The image at the executed state of a captured target: the second look's when the arm
-    /// stayed at the first view, else a capture now (`final-<id>`); `None` without a camera.
-    fn final_image(&mut self, task: &TargetTask, look: Option<&SecondLook>) -> Option<String> {
-        if !matches!(task.source, TargetSource::Capture { .. }) {
-            return None;
-        }
-        if let Some(look) = look.filter(|l| l.decision != LookDecision::Moved) {
-            let image = &look.perception.images[0];
-            return (!image.is_empty()).then(|| image.clone());
-        }
-        let label = format!("final-{}", task.id);
-        // The PNG as it came (its header was checked on arrival): no decode, no re-encode.
-        let png = self.capture(&label).ok()?.image_png_bytes().ok()?;
-        let folder = self.image_folder("captures", &label);
-        if let Some(dir) = folder.target_dir() {
-            let saved = std::fs::create_dir_all(&dir)
-                .and_then(|()| std::fs::write(dir.join("image.png"), png));
-            if let Err(e) = saved {
-                tracing::warn!("cannot save the final image of {}: {e}", task.id);
-                return None;
-            }
-        }
-        Some(folder.recorded("image.png"))
     }
 
     /// The verification at joint values `q` against `target` (refused for a joint vector that

@@ -29,6 +29,7 @@ pub fn target_report(e: TargetEvidence) -> TargetReport {
         verification: None,
         verification_perceived: None,
         final_image: e.final_image,
+        reading: e.reading,
         timings_s: timings,
     };
     if let Some(failed) = e.source_failure {
@@ -76,8 +77,18 @@ pub fn target_report(e: TargetEvidence) -> TargetReport {
 /// Success or why not, from the verification.
 fn verdict(report: &mut TargetReport, verified: Verified) -> (Outcome, Option<String>) {
     let v = verified.verification;
+    let unread = report
+        .thresholds
+        .read_gap_m
+        .map(|gap| match &report.reading {
+            Some(r) => r.unmet(gap),
+            None => Some("no image was taken at the executed state to read".to_owned()),
+        });
     let result = if v.success {
-        (Outcome::Success, None)
+        match unread.flatten() {
+            None => (Outcome::Success, None),
+            Some(why) => (Outcome::ReadFailed, Some(why)),
+        }
     } else if v.in_region {
         let c = &report.thresholds;
         let which = match c.visibility_model {
@@ -109,6 +120,7 @@ fn timings(e: &TargetEvidence) -> StageTimings {
     let mut t = StageTimings {
         source: e.source_s,
         verify: e.verified.as_ref().map_or(0.0, |v| v.verify_s),
+        read: e.reading.as_ref().map_or(0.0, |r| r.read_s),
         total: e.total_s,
         ..StageTimings::default()
     };

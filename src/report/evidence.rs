@@ -138,6 +138,8 @@ pub struct TargetEvidence {
     pub verified: Option<Verified>,
     /// The image taken at the executed state, relative to the report folder.
     pub final_image: Option<String>,
+    /// The chart read from the image at the executed state.
+    pub reading: Option<super::reading::ReadingRecord>,
     /// Time spent perceiving (survey and second look), s.
     pub source_s: f64,
     /// Time the whole target took, s.

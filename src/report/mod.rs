@@ -11,6 +11,7 @@ mod perception;
 mod photos;
 mod planning;
 mod pose;
+mod reading;
 mod summary;
 mod svg;
 mod types;
@@ -26,6 +27,7 @@ pub use html::render_html;
 pub use perception::PerceptionRecord;
 pub use planning::{PlanStatus, PlanningRecord};
 pub use pose::PoseReport;
+pub use reading::ReadingRecord;
 pub use summary::summary_table;
 pub use types::{
     CandidateEntry, CavityReport, LookDecision, MotionReport, Outcome, REPORT_SCHEMA_VERSION,

@@ -71,14 +71,56 @@ pub fn photos(page: &mut String, report: &Report, t: &TargetReport, chain: Optio
             overlay: projected_target(t, &camera, k),
         });
     }
-    if figures.is_empty() {
+    if figures.is_empty() && t.reading.is_none() {
         return;
     }
     page.push_str("<div class=views>");
     for f in &figures {
         figure(page, f, k);
     }
+    if let Some(r) = t.reading.as_ref().filter(|r| !r.rectified.is_empty()) {
+        bottom_figure(page, r, t.cavity.inner_radius_m);
+    }
     page.push_str("</div>");
+}
+
+/// The rectified bottom with a circle around each optotype found: green when read (with a
+/// truth: correctly), red when read confidently wrong, grey when unreadable.
+fn bottom_figure(page: &mut String, r: &super::reading::ReadingRecord, radius: f64) {
+    let side = (2.0 * radius / r.metres_per_px).ceil();
+    let half = side / 2.0;
+    let mut overlay = String::new();
+    for o in &r.optotypes {
+        let wrong = r.truth.as_ref().is_some_and(|g| {
+            g.optotypes.iter().any(|t| {
+                t.status == crate::read::ReadStatus::Wrong
+                    && (t.centre_m[0] - o.centre_m[0]).hypot(t.centre_m[1] - o.centre_m[1])
+                        < 1.25 * t.gap_m
+            })
+        });
+        let colour = match (o.readable, wrong) {
+            (_, true) => "#e0322d",
+            (true, false) => "#2fbf4a",
+            (false, false) => "#9a9a9a",
+        };
+        let _ = write!(
+            overlay,
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{:.1}\" fill=none stroke=\"{colour}\" stroke-width=\"{:.1}\"/>",
+            o.centre_m[0] / r.metres_per_px + half,
+            half - o.centre_m[1] / r.metres_per_px,
+            3.0 * o.gap_m / r.metres_per_px,
+            side / 150.0,
+        );
+    }
+    let _ = write!(
+        page,
+        "<figure style=\"width:{WIDTH:.0}px\"><div class=photo style=\"width:{WIDTH:.0}px;height:{WIDTH:.0}px\">\
+         <img src=\"{src}\" alt=\"the rectified bottom\" style=\"left:0;top:0;width:{WIDTH:.0}px\">\
+         <svg viewBox=\"0 0 {side:.0} {side:.0}\" width=\"{WIDTH:.0}\" height=\"{WIDTH:.0}\">{overlay}</svg></div>\
+         <figcaption>the bottom, rectified (chart frame, up at the top): {caption}</figcaption></figure>",
+        src = escape(&r.rectified),
+        caption = escape(&r.summary()),
+    );
 }
 
 fn figure(page: &mut String, f: &Photo<'_>, k: &Intrinsics) {

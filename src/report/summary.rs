@@ -51,6 +51,7 @@ pub fn summary_table(report: &Report) -> String {
         }
     }
     out.push_str(&perception_lines(report));
+    out.push_str(&reading_lines(report));
     let _ = writeln!(
         out,
         "{}/{} verified in {:.2} s",
@@ -94,6 +95,28 @@ fn perception_lines(report: &Report) -> String {
             "  {:<12} {} {first}{second}",
             t.id,
             t.perception.as_ref().map_or("", |p| p.posture.as_str())
+        );
+    }
+    out
+}
+
+/// What each target's bottom read, e.g. `pipe_3  success  read 3 mm ↑ 2 mm ← (1 mm
+/// unreadable)`: with a truth, the chart's optotypes in order (✗ after a wrong reading).
+fn reading_lines(report: &Report) -> String {
+    let mut out = String::new();
+    for t in &report.targets {
+        let Some(reading) = &t.reading else {
+            continue;
+        };
+        if out.is_empty() {
+            out.push_str("chart at the bottom (gap: direction; with a truth, its optotypes):\n");
+        }
+        let _ = writeln!(
+            out,
+            "  {:<12} {:<12} {}",
+            t.id,
+            t.outcome.name(),
+            reading.summary()
         );
     }
     out

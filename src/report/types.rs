@@ -124,6 +124,9 @@ pub enum Outcome {
     VerificationFailed,
     /// Perception found no opening in the image (an extension of the contract's outcomes).
     PerceptionFailed,
+    /// Verified, but the chart's ring of `observation.read.gap` was not read (confidently;
+    /// with a truth, correctly).
+    ReadFailed,
 }
 
 impl Outcome {
@@ -137,6 +140,7 @@ impl Outcome {
             Self::ExecutionFailed => "execution_failed",
             Self::VerificationFailed => "verification_failed",
             Self::PerceptionFailed => "perception_failed",
+            Self::ReadFailed => "read_failed",
         }
     }
 }
@@ -248,6 +252,10 @@ pub struct StageTimings {
     pub execute: f64,
     /// Verification.
     pub verify: f64,
+    /// Reading the chart: the capture at the executed state (when one is taken for it) is in
+    /// `source`; this is its decoding, rectification and reading.
+    #[serde(default)]
+    pub read: f64,
     /// The whole target.
     pub total: f64,
 }
@@ -358,6 +366,10 @@ pub struct TargetReport {
     /// final motion.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub final_image: Option<String>,
+    /// The chart at the bottom as read from the image at the executed state (a camera's
+    /// platform; README, "Reading the chart").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reading: Option<super::reading::ReadingRecord>,
     /// Time per stage.
     pub timings_s: StageTimings,
 }

@@ -6,6 +6,7 @@
 //! once; only `mission` and `cli` see the DSL types.
 
 mod bench;
+mod direction;
 mod dispatch;
 mod execution;
 mod perception;
@@ -17,6 +18,7 @@ mod visibility;
 mod weights;
 
 pub use bench::{BenchCavity, BenchSettings};
+pub use direction::Direction;
 pub use dispatch::{DispatchMode, DispatchSettings};
 pub use execution::{ExecutionSettings, MaskFaults};
 pub use perception::{PerceptionSettings, PoseModel};

@@ -8,6 +8,7 @@ use image::GrayImage;
 use rayon::prelude::*;
 
 use super::exposure::{Radiance, subsamples};
+use super::raycast::Part;
 use super::render::{Prepared, RenderScene, Sample};
 use crate::robot::{Intrinsics, Iso};
 
@@ -50,8 +51,14 @@ fn flat(key: u64) -> bool {
     key >> 62 < 2
 }
 
-/// The pixels (row-major indices) whose centre ray or a neighbour's sees another surface,
-/// and those on the border (what lies just outside the image is not known).
+/// Whether a surface key is a tube's bottom: its chart's strokes may be thinner than a pixel,
+/// and fall between the centre rays.
+fn charted(key: u64) -> bool {
+    key >> 62 == 2 && (key >> 2) & 0b111 == Part::Bottom as u64
+}
+
+/// The pixels (row-major indices) whose centre ray or a neighbour's sees another surface or a
+/// chart, and those on the border (what lies just outside the image is not known).
 fn edge_pixels(keys: &[u64], w: usize, h: usize) -> Vec<usize> {
     (0..h)
         .into_par_iter()
@@ -63,18 +70,19 @@ fn edge_pixels(keys: &[u64], w: usize, h: usize) -> Vec<usize> {
                     }
                     let i = y * w + x;
                     let here = keys[i];
-                    [
-                        i - w - 1,
-                        i - w,
-                        i - w + 1,
-                        i - 1,
-                        i + 1,
-                        i + w - 1,
-                        i + w,
-                        i + w + 1,
-                    ]
-                    .iter()
-                    .any(|&n| keys[n] != here)
+                    charted(here)
+                        || [
+                            i - w - 1,
+                            i - w,
+                            i - w + 1,
+                            i - 1,
+                            i + 1,
+                            i + w - 1,
+                            i + w,
+                            i + w + 1,
+                        ]
+                        .iter()
+                        .any(|&n| keys[n] != here)
                 })
                 .map(move |x| y * w + x)
         })
@@ -194,7 +202,11 @@ impl RenderScene {
             }
         });
         let keys: Vec<u64> = pixels.par_iter().map(|p| p.surface).collect();
-        let edges = edge_pixels(&keys, w, h);
+        let edges = if self.every_ray {
+            (0..w * h).collect()
+        } else {
+            edge_pixels(&keys, w, h)
+        };
         let mut refined = vec![Sample::default(); edges.len()];
         refined.par_iter_mut().zip(&edges).for_each(|(out, &i)| {
             let (x, y) = (i % w, i / w);

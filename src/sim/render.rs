@@ -1,5 +1,5 @@
 //! The eye-in-hand renderer of the simulated platform: ray-casts capped tubes (outer wall, rim
-//! annulus, inner wall, a bottom with a Landolt-C label), boxes (fixture, table) and a
+//! annulus, inner wall, a bottom with a chart of Landolt C's), boxes (fixture, table) and a
 //! background from a camera pose, with Lambertian plus specular shading and a point light, and
 //! forms the image as the camera's [`Sensor`] and [`Response`] say: n × n rays per pixel,
 //! optical blur on linear intensity, the response curve, sensor noise, 8 bits. Each tube also
@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::exposure::{expose, sensor_noise};
 use super::raycast::{Part, Sphere, TubeShape, box_hit, tube_hit, unit};
+use crate::observe::Chart;
 use crate::robot::{Intrinsics, Iso};
 
 /// A capped tube: opening at the frame origin, axis along local +z, bottom at `z = length`.
@@ -27,8 +28,10 @@ pub struct RenderTube {
     pub outer: f64,
     /// Depth, m.
     pub length: f64,
-    /// Orientation of the Landolt-C gap on the bottom, rad.
-    pub gap_angle: f64,
+    /// The chart on the bottom.
+    pub chart: Chart,
+    /// The chart frame's `right` and `up` in the tube frame (both in its x-y plane).
+    pub chart_axes: [Vector3<f64>; 2],
 }
 
 impl RenderTube {
@@ -208,6 +211,9 @@ pub struct RenderScene {
     pub headlight: f64,
     /// Seed of the sensor noise.
     pub seed: u64,
+    /// The reference mode: every pixel integrates all its rays (the renderer before it
+    /// interpolated flat surfaces; several times slower). Tests compare against it.
+    pub every_ray: bool,
 }
 
 /// What one ray sees: its colour, the tube it hits, the tube it enters through the aperture,
@@ -291,15 +297,13 @@ enum Hit {
     },
 }
 
-/// Whether a point of the bottom (tube frame) is on the Landolt C's ink.
+/// Whether a point of the bottom (tube frame) is on the chart's ink.
 fn on_ink(local: &Vector3<f64>, t: &RenderTube) -> bool {
-    let rho = local.x.hypot(local.y) / t.inner;
-    let angle = (local.y.atan2(local.x) - t.gap_angle).rem_euclid(std::f64::consts::TAU);
-    let gap = !(0.35..=std::f64::consts::TAU - 0.35).contains(&angle);
-    (0.35..0.6).contains(&rho) && !gap
+    let [right, up] = &t.chart_axes;
+    t.chart.on_ink(local.dot(right), local.dot(up))
 }
 
-/// Albedo of a tube part (the bottom's `ink` is the Landolt C).
+/// Albedo of a tube part (the bottom's `ink` is the chart's).
 fn tube_albedo(part: Part, ink: bool) -> [f64; 3] {
     match part {
         Part::Outer | Part::Cap => [0.30, 0.32, 0.36],
@@ -547,7 +551,8 @@ mod tests {
             inner: 0.025,
             outer: 0.03,
             length: 0.055,
-            gap_angle: 0.0,
+            chart: Chart::single(5.8e-3, 0.0),
+            chart_axes: [Vector3::x(), Vector3::y()],
         };
         let s = RenderScene {
             tubes: vec![tube],
@@ -555,6 +560,7 @@ mod tests {
             light: Vector3::new(0.0, -0.5, 0.0),
             headlight: 0.0,
             seed: 1,
+            every_ray: false,
         };
         (s, camera, Intrinsics::default())
     }

@@ -7,6 +7,7 @@ use super::render::{RenderBox, RenderScene, RenderTube};
 use super::{SimCamera, SimulatedArm};
 use crate::dispatch::PlatformInfo;
 use crate::mission::Mission;
+use crate::observe::chart_axes;
 use crate::platform::Geometry;
 
 /// What the simulated camera of a mission sees. Obstacles other than boxes (the A2's legs)
@@ -15,16 +16,19 @@ pub fn scene_from_mission(mission: &Mission, seed: u64) -> RenderScene {
     let tubes = mission
         .targets
         .iter()
-        .enumerate()
-        .filter_map(|(k, task)| {
+        .filter_map(|task| {
             let t = task.true_target()?;
+            let base_from_tube = t.frame();
+            let (right, up) = chart_axes(&t.axis, &task.chart_up)?;
+            let local = |v: Vector3<f64>| base_from_tube.rotation.inverse() * v;
             Some(RenderTube {
                 id: task.id.clone(),
-                base_from_tube: t.frame(),
+                base_from_tube,
                 inner: t.inner_radius,
                 outer: t.outer_radius,
                 length: t.length,
-                gap_angle: 1.3 * k as f64,
+                chart: task.chart.clone(),
+                chart_axes: [local(right), local(up)],
             })
         })
         .collect();
@@ -52,6 +56,7 @@ pub fn scene_from_mission(mission: &Mission, seed: u64) -> RenderScene {
         light: Vector3::new(0.2, 0.3, 0.0) + world_up * 1.2,
         headlight: 0.5,
         seed,
+        every_ray: false,
     }
 }
 

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use super::common::at;
 
 /// The pipeline order of the top-level modules: each may import only those before it.
-const ORDER: [&str; 21] = [
+const ORDER: [&str; 22] = [
     "settings",
     "robot",
     "dsl",
@@ -27,6 +27,7 @@ const ORDER: [&str; 21] = [
     "sim",
     "piper",
     "verify",
+    "read",
     "report",
     "pipeline",
     "bench",

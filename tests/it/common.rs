@@ -84,6 +84,7 @@ pub fn report_images(report: &cylrun::report::Report) -> Vec<String> {
             images.extend(r.images.iter().filter(|i| !i.is_empty()).cloned());
         }
         images.extend(t.final_image.clone());
+        images.extend(t.reading.iter().map(|r| r.rectified.clone()));
     }
     images
 }

@@ -13,6 +13,7 @@ mod fleet;
 mod mission;
 mod perception;
 mod piper;
+mod reading;
 mod recapture;
 mod render;
 mod replies;

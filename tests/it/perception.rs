@@ -294,8 +294,9 @@ fn degenerate_inputs_are_clear_errors() {
 fn a_mission_perceives_its_target_from_files_and_verifies_against_the_truth() {
     let dir = scratch("perception-from_files");
     let (_, report) = run_spec("tests/fixtures/missions/from_files.yaml", &dir);
-    // The spec's files are copied into the report folder, which names the copies.
-    assert_eq!(assert_images_travel(&dir), 3);
+    // The spec's files are copied into the report folder, which names the copies; then the
+    // capture at the executed state the chart is read from, and its rectified bottom.
+    assert_eq!(assert_images_travel(&dir), 5);
     let t = &report.targets[0];
     assert_eq!(t.outcome, Outcome::Success);
     let p = t.perception.as_ref().expect("a perception record");

@@ -6,7 +6,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use crate::observe::orthonormal_pair;
+use crate::observe::{Chart, orthonormal_pair};
 use crate::robot::{Intrinsics, Iso};
 use crate::sim::Degradation;
 use crate::sim::{GroundTruth, RenderBox, RenderScene, RenderTube, Rendered};
@@ -84,7 +84,9 @@ impl View {
             inner,
             outer,
             length,
-            gap_angle: rng.random_range(0.0..std::f64::consts::TAU),
+            // One large C (the chart does not matter to perception, only its contrast).
+            chart: Chart::single(5.8e-3, rng.random_range(0.0..std::f64::consts::TAU)),
+            chart_axes: [Vector3::x(), Vector3::y()],
         };
         let backdrop = RenderBox {
             base_from_box: Iso::translation(0.0, 0.0, self.depth_m + 0.12),
@@ -101,6 +103,7 @@ impl View {
             ),
             headlight: 0.5,
             seed: self.seed,
+            every_ray: false,
         };
         let rendered = scene.render(&Iso::identity(), k);
         let truth = rendered.truth[0].clone();

@@ -1,0 +1,174 @@
+//! Reading the chart at the bottom (README, "Reading the chart"): the main job reads every
+//! pipe's chart against the truth, `observation.read` decides success, charts that do not fit
+//! are refused at load, and `cylrun read` reads one image.
+
+use cylrun::read::ReadStatus;
+use cylrun::report::Outcome;
+use cylrun::settings::Direction;
+
+use crate::common::{assert_exit, at, cylrun, run_spec, scratch, stdout};
+
+#[test]
+fn the_main_job_reads_every_chart_down_to_two_millimetres_and_never_confidently_wrong() {
+    let dir = scratch("reading-main");
+    let (out, report) = run_spec("specs/astm_bottom.yaml", &dir);
+    let text = stdout(&out);
+    assert!(
+        text.contains("pipe_3       success      read 4 mm ↖ 2 mm → 1 mm ↓"),
+        "{text}"
+    );
+    for t in &report.targets {
+        assert_eq!(t.outcome, Outcome::Success, "{}: {:?}", t.id, t.reason);
+        assert_eq!(t.thresholds.read_gap_m, Some(0.002));
+        let reading = t.reading.as_ref().expect("every pipe is read");
+        let truth = reading.truth.as_ref().expect("graded against the truth");
+        for o in &truth.optotypes {
+            assert_ne!(o.status, ReadStatus::Wrong, "{}: {o:?}", t.id);
+            if o.gap_m >= 0.002 {
+                assert_eq!(o.status, ReadStatus::Correct, "{}: {o:?}", t.id);
+                assert!(o.visible && o.pixels_per_gap > 4.0, "{}: {o:?}", t.id);
+            }
+        }
+        assert!(truth.smallest_correct_gap_m.is_some_and(|g| g <= 0.002));
+        let rectified = image::open(dir.join(&reading.rectified)).expect("the rectified bottom");
+        assert_eq!(rectified.width(), 500, "50 mm at 0.1 mm per pixel");
+    }
+    // pipe_1's chart is the spec's: a 6 mm C opening left and a 2 mm C opening up-right.
+    let pipe_1 = report.targets[0]
+        .reading
+        .as_ref()
+        .and_then(|r| r.truth.as_ref());
+    let directions: Vec<_> = pipe_1
+        .expect("graded")
+        .optotypes
+        .iter()
+        .map(|o| (o.gap_m, o.read))
+        .collect();
+    assert_eq!(
+        directions,
+        [
+            (0.006, Some(Direction::Left)),
+            (0.002, Some(Direction::UpRight))
+        ]
+    );
+}
+
+#[test]
+fn a_gap_too_small_for_the_view_fails_the_target_with_the_reason() {
+    let dir = scratch("reading-too-small");
+    let spec = at("tests/fixtures/missions/read_far.yaml");
+    let out = cylrun(&[
+        &spec.display().to_string(),
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert_exit(&out, 1);
+    let report = crate::common::read_report(&dir);
+    let t = &report.targets[0];
+    assert_eq!(t.outcome, Outcome::ReadFailed, "{:?}", t.reason);
+    let verification = t.verification.as_ref().expect("verified first");
+    assert!(verification.success, "the view itself is good");
+    let reason = t.reason.as_deref().unwrap_or_default();
+    assert!(
+        reason.contains("0.5 mm ring") && reason.contains("px per gap"),
+        "{reason}"
+    );
+}
+
+#[test]
+fn charts_that_do_not_fit_or_lack_the_read_gap_are_refused_at_their_line() {
+    let dir = scratch("reading-refused");
+    let base =
+        std::fs::read_to_string(at("tests/fixtures/missions/read_far.yaml")).expect("fixture");
+    let cases = [
+        (
+            "landolt: [{ gap: 12 mm, orientation: up }]",
+            "beyond its radius",
+        ),
+        (
+            "landolt: [{ gap: 4 mm, orientation: up }, { gap: 1 mm, orientation: down, centre: [8 mm, 0 mm] }]",
+            "overlap",
+        ),
+        (
+            "landolt: [{ gap: 3 mm, orientation: up }]",
+            "asks for the 0.5 mm",
+        ),
+    ];
+    for (i, (chart, expected)) in cases.iter().enumerate() {
+        let text = base.replace(
+            "chart: { landolt: [{ gap: 3 mm, orientation: up }, { gap: 0.5 mm, orientation: left }] }",
+            &format!("chart: {{ {chart} }}"),
+        );
+        assert_ne!(text, base, "the fixture has the chart to replace");
+        let spec = dir.join(format!("case{i}.yaml"));
+        std::fs::write(&spec, text).expect("spec");
+        let out = cylrun(&["validate", &spec.display().to_string()]);
+        let err = crate::common::stderr(&out);
+        assert_ne!(out.status.code(), Some(0), "{err}");
+        assert!(err.contains(expected), "{chart}: {err}");
+        assert!(
+            err.contains(&format!("case{i}.yaml:")),
+            "names the file and line: {err}"
+        );
+    }
+}
+
+#[test]
+fn read_reads_one_image_in_the_camera_frame() {
+    let dir = scratch("reading-cli");
+    let spec = at("tests/fixtures/missions/read_far.yaml");
+    let out = cylrun(&[
+        "render",
+        "--target",
+        "pipe_3",
+        "--posture",
+        "facing",
+        "--out",
+        &dir.display().to_string(),
+        &spec.display().to_string(),
+    ]);
+    assert_exit(&out, 0);
+    let file = |name: &str| dir.join(name).display().to_string();
+    let args = [
+        "read",
+        "--image",
+        &file("image.png"),
+        "--camera",
+        &file("camera.json"),
+        "--body-mask",
+        &file("body_mask.png"),
+        "--rim-mask",
+        &file("rim_mask.png"),
+        "--diameter",
+        "50mm",
+        "--length",
+        "55mm",
+        "--json",
+    ];
+    let out = cylrun(&args);
+    assert_exit(&out, 0);
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    let found = json["optotypes"].as_array().expect("optotypes");
+    let big = found
+        .iter()
+        .find(|o| (o["gap_m"].as_f64().unwrap_or(0.0) - 0.003).abs() < 3e-4)
+        .unwrap_or_else(|| panic!("the 3 mm C is found: {json}"));
+    assert_eq!(big["readable"], true, "{big}");
+    // Its gap opens up (world +z): in the camera frame of the posture, that direction
+    // projected onto the bottom plane (perpendicular to the axis, world +x).
+    let mission = cylrun::load_mission(&spec).expect("spec");
+    let q = [0.2449, 1.6936, -0.5645, 0.2807, -1.0606, 1.8343];
+    let robot = &mission.robot;
+    let camera = cylrun::observe::camera_fk(&robot.chain, &q, &robot.tip_from_camera);
+    let up_base = mission.platform.world_from_base.inverse().rotation * nalgebra::Vector3::z();
+    let expected = camera.inverse().rotation * up_base;
+    let read: Vec<f64> = serde_json::from_value(big["direction_camera"].clone()).expect("vector");
+    let read = nalgebra::Vector3::new(read[0], read[1], read[2]);
+    let angle = read.angle(&expected).to_degrees();
+    assert!(angle < 10.0, "the gap reads {angle:.1}° off world up");
+    // Without masks there is nothing to perceive the opening with (no segmenter yet).
+    let bare = [&args[..5], &args[9..13]].concat();
+    let out = cylrun(&bare);
+    assert_exit(&out, 2);
+    assert!(crate::common::stderr(&out).contains("--body-mask"));
+}
