@@ -15,6 +15,7 @@ mod generate;
 pub mod output;
 pub mod perception;
 pub mod piper;
+pub mod reading;
 mod run;
 mod strategies;
 mod trial;

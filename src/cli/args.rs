@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use super::MessageFormat;
-use super::{agent, agents, bench_fleet, bench_perception, driver, perceive, read};
+use super::{agent, agents, bench_fleet, bench_perception, bench_reading, driver, perceive, read};
 
 /// cylrun: inspect the bottom of cylindrical cavities with an eye-in-hand camera.
 ///
@@ -93,6 +93,9 @@ pub enum Command {
     },
     /// Measure perception against ground truth on rendered views with degraded masks.
     BenchPerception(bench_perception::BenchPerceptionArgs),
+    /// Read the chart at the bottom of rendered views against the truth, per gap size and
+    /// pixels across the gap.
+    BenchReading(bench_reading::BenchReadingArgs),
     /// Measure dispatch through one router: N simulated agents, M runners, plans per second.
     BenchFleet(bench_fleet::BenchFleetArgs),
     /// Render the simulated camera's view of a target at a posture (image, masks, truth).

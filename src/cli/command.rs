@@ -5,8 +5,8 @@ use clap::Parser;
 use super::args::{Cli, Command, PiperCommand};
 use super::{Exit, Failure};
 use super::{
-    agent, agents, bench, bench_fleet, bench_perception, driver, perceive, read, render, run,
-    schema, self_collision, solve, validate,
+    agent, agents, bench, bench_fleet, bench_perception, bench_reading, driver, perceive, read,
+    render, run, schema, self_collision, solve, validate,
 };
 
 /// Parses the command line and runs the command.
@@ -61,6 +61,7 @@ fn command(cli: Cli) -> Result<Exit, Failure> {
         (Some(Command::Perceive(args)), _) => perceive::run(&args),
         (Some(Command::Read(args)), _) => read::run(&args),
         (Some(Command::BenchPerception(args)), _) => bench_perception::run(&args),
+        (Some(Command::BenchReading(args)), _) => bench_reading::run(&args),
         (
             Some(Command::Render {
                 spec,

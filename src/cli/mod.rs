@@ -7,6 +7,7 @@ mod args;
 mod bench;
 mod bench_fleet;
 mod bench_perception;
+mod bench_reading;
 mod command;
 mod driver;
 mod exit;

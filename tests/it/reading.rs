@@ -172,3 +172,49 @@ fn read_reads_one_image_in_the_camera_frame() {
     assert_exit(&out, 2);
     assert!(crate::common::stderr(&out).contains("--body-mask"));
 }
+
+#[test]
+fn bench_reading_writes_its_tables_and_plot_and_is_independent_of_threads() {
+    let dir = scratch("reading-bench");
+    let run = |jobs: &str, out: &std::path::Path| {
+        let out_s = out.display().to_string();
+        let o = cylrun(&[
+            "bench-reading",
+            "--n",
+            "8",
+            "--seed",
+            "3",
+            "--jobs",
+            jobs,
+            "--out",
+            &out_s,
+        ]);
+        assert_exit(&o, 0);
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("bench-reading.json")).expect("json"),
+        )
+        .expect("JSON");
+        (stdout(&o), json)
+    };
+    let (text, json) = run("1", &dir.join("one"));
+    let (_, again) = run("2", &dir.join("two"));
+    assert_eq!(
+        json["records"], again["records"],
+        "the same records on 1 and 2 threads"
+    );
+    let records = json["records"].as_array().expect("records");
+    assert_eq!(records.len(), 24, "three optotypes per view");
+    for r in records {
+        let predicted = r["visible"] == true && r["pixels_per_gap"].as_f64().unwrap_or(0.0) >= 2.0;
+        if predicted {
+            assert_ne!(r["status"], "wrong", "{r}");
+        }
+    }
+    assert!(text.contains("| predicted readable |"), "{text}");
+    let html = std::fs::read_to_string(dir.join("one/bench-reading.html")).expect("html");
+    assert!(
+        html.contains("<svg") && html.contains("<polyline"),
+        "the plot"
+    );
+    assert!(dir.join("one/bench-reading.md").is_file());
+}
