@@ -265,6 +265,8 @@ impl Objective for SingleView {
             clearance: None,
             collision: None,
             bottom_depth: None,
+            gap_pixels: None,
+            acuity_ring: None,
             image_outside: None,
         };
         Some((Cost::new(0.0, quality), terms))

@@ -11,7 +11,7 @@ use super::image::ImageTerm;
 use super::objective::Objective;
 use super::terms::{JointTerms, Terms, View};
 use crate::collision::CollisionWorld;
-use crate::observe::{Constraints, Target, VisibilityModel, gaze_error_of};
+use crate::observe::{AcuityModel, Constraints, Target, VisibilityModel, gaze_error_of};
 use crate::robot::{Chain, Intrinsics, Iso};
 use crate::settings::{HardWeights, QualityWeights};
 
@@ -47,6 +47,7 @@ pub struct Graph {
     clearance: Option<ClearanceTerm>,
     collision: Option<Arc<CollisionWorld>>,
     image: Option<ImageTerm>,
+    acuity: Option<AcuityModel>,
     /// The same graph without the collision term: what a seed descends first.
     coarse: Option<Box<Graph>>,
 }
@@ -139,6 +140,9 @@ impl Graph {
         let c = &input.constraints;
         let image = (c.visibility_model == VisibilityModel::InImage)
             .then(|| ImageTerm::new(&target, &input.intrinsics, c.image_margin_px));
+        let acuity = c.acuity().map(|(gap, pixels)| {
+            AcuityModel::new(&target, &input.intrinsics, gap, pixels, c.clearance_m)
+        });
         let cos_axis_max = input.constraints.axis_max_rad.cos();
         let mut wrist = vec![false; chain.dof()];
         for &i in input.wrist_joints {
@@ -163,6 +167,7 @@ impl Graph {
             clearance,
             collision: None,
             image,
+            acuity,
             coarse: None,
         };
         if collision.is_some() {
@@ -293,9 +298,7 @@ impl Objective for Graph {
             wrist,
             limit,
         } = joints;
-        let bottom_depth = c
-            .bottom_depth_max_m
-            .map(|_| (self.target.bottom() - p).dot(z));
+        let acuity = self.acuity.as_ref().map(|m| m.at(p, &view.right, z));
         let h = &self.hard;
         let axis_v = if cos_axis >= self.cos_axis_max {
             0.0
@@ -309,9 +312,9 @@ impl Objective for Graph {
             + h.lateral * lateral_v * lateral_v
             + h.standoff * (near_v * near_v + far_v * far_v)
             + h.bounds * bound;
-        if let (Some(z), Some(max)) = (bottom_depth, c.bottom_depth_max_m) {
-            let v = pos(z - max);
-            hard += h.acuity * v * v;
+        if let (Some(a), Some(model)) = (&acuity, &self.acuity) {
+            let (closer, ring) = a.violation(model.pixels);
+            hard += h.acuity * (closer * closer + ring * ring);
         }
         let image_outside = self.image.as_ref().map(|term| term.outside(view));
         if let Some(v) = image_outside {
@@ -384,7 +387,9 @@ impl Objective for Graph {
             limit,
             clearance,
             collision,
-            bottom_depth,
+            bottom_depth: acuity.map(|a| a.depth),
+            gap_pixels: acuity.map(|a| a.pixels),
+            acuity_ring: acuity.map(|a| a.ring_outside_m),
             image_outside,
         };
         Some((Cost::new(hard, quality), terms))

@@ -120,8 +120,11 @@ impl Graph {
         if let Some(depth) = terms.collision {
             rows.push(hard("collision", depth, None, Some(0.0), h.collision));
         }
-        if let (Some(z), Some(max)) = (terms.bottom_depth, c.bottom_depth_max_m) {
-            rows.push(hard("bottom_depth", z, None, Some(max), h.acuity));
+        if let (Some(px), Some((_, required))) = (terms.gap_pixels, c.acuity()) {
+            rows.push(hard("gap_pixels", px, Some(required), None, h.acuity));
+        }
+        if let Some(ring) = terms.acuity_ring {
+            rows.push(hard("acuity_ring", ring, None, Some(0.0), h.acuity));
         }
         if let Some(v) = terms.image_outside {
             rows.push(hard("bottom_in_image", v, None, Some(0.0), h.in_image));

@@ -33,6 +33,11 @@ pub struct Terms {
     pub collision: Option<f64>,
     /// Depth of the bottom centre along the optical axis, m (acuity term only).
     pub bottom_depth: Option<f64>,
+    /// The acuity model: camera pixels across the gap at the bottom's centre, worst direction
+    /// (acuity term only).
+    pub gap_pixels: Option<f64>,
+    /// The acuity model: how far the C's ring is from being wholly seen, m (acuity term only).
+    pub acuity_ring: Option<f64>,
     /// How far the bottom circle reaches outside the image, rad of view angle
     /// (`visibility_model: in_image` only).
     pub image_outside: Option<f64>,
@@ -115,6 +120,8 @@ impl Terms {
             clearance: None,
             collision: None,
             bottom_depth: None,
+            gap_pixels: None,
+            acuity_ring: None,
             image_outside: None,
         }
     }

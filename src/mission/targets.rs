@@ -376,6 +376,8 @@ pub(super) fn constraints(
         let px_ok = check.positive(&format!("{at}/acuity/pixels"), acuity.pixels, "pixels");
         if gap_ok && px_ok {
             c.bottom_depth_max_m = Some(fx * acuity.gap.si() / acuity.pixels);
+            c.acuity_gap_m = Some(acuity.gap.si());
+            c.acuity_pixels = Some(acuity.pixels);
         }
     }
     if let Some(read) = &spec.read

@@ -8,6 +8,10 @@ use super::target::{Target, optical_axis};
 use crate::robot::Iso;
 pub use crate::settings::VisibilityModel;
 
+/// Camera pixels across a gap the acuity model calls enough to read it (`cylrun
+/// bench-reading`: 99.7 % of the C's with 2 px and more across the gap read correctly).
+pub const READ_PIXELS: f64 = 2.0;
+
 /// The observation constraints and visibility settings of one target, SI units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Constraints {
@@ -37,6 +41,13 @@ pub struct Constraints {
     /// Optional hard bound: largest camera-to-bottom depth for the acuity requirement, m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bottom_depth_max_m: Option<f64>,
+    /// Optional hard bound (`observation.acuity`): the gap, m, and the camera pixels it must
+    /// span by the acuity model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acuity_gap_m: Option<f64>,
+    /// Pixels across `acuity_gap_m` required.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acuity_pixels: Option<f64>,
     /// Optional outcome: the bottom's chart must be read down to this gap, m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub read_gap_m: Option<f64>,
@@ -64,6 +75,8 @@ impl Default for Constraints {
             visibility_samples: 256,
             scene_clearance_min_m: None,
             bottom_depth_max_m: None,
+            acuity_gap_m: None,
+            acuity_pixels: None,
             read_gap_m: None,
             visibility_model: VisibilityModel::Aperture,
             image_margin_px: 0.0,
@@ -107,6 +120,16 @@ pub fn observation_geometry_of(
 }
 
 impl Constraints {
+    /// The acuity requirement in effect, `(gap m, pixels)`: `acuity`'s, else the ring
+    /// `observation.read` asks for at [`READ_PIXELS`].
+    pub fn acuity(&self) -> Option<(f64, f64)> {
+        match (self.acuity_gap_m, self.acuity_pixels, self.read_gap_m) {
+            (Some(g), Some(px), _) => Some((g, px)),
+            (_, _, Some(g)) => Some((g, READ_PIXELS)),
+            _ => None,
+        }
+    }
+
     /// The V that decides success under [`Self::visibility_model`], of the aperture-only V and
     /// the in-image V.
     pub fn deciding_visibility(&self, aperture: f64, in_image: f64) -> f64 {

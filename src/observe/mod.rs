@@ -4,14 +4,16 @@
 //!
 //! Inputs: a camera pose (from FK) and a [`Target`]; outputs: plain numbers. Pure functions.
 
+mod acuity;
 mod chart;
 mod geometry;
 mod target;
 mod visibility;
 
+pub use acuity::{Acuity, AcuityModel};
 pub use chart::{Chart, Optotype, chart_axes};
 pub use geometry::{
-    Constraints, ObservationGeometry, VisibilityModel, gaze_error, gaze_error_of,
+    Constraints, ObservationGeometry, READ_PIXELS, VisibilityModel, gaze_error, gaze_error_of,
     observation_geometry, observation_geometry_of,
 };
 pub use target::{Target, camera_fk, optical_axis, orthonormal_pair, target_transform};

@@ -89,6 +89,17 @@ fn verdict(report: &mut TargetReport, verified: Verified) -> (Outcome, Option<St
             None => (Outcome::Success, None),
             Some(why) => (Outcome::ReadFailed, Some(why)),
         }
+    } else if let Some(a) = v.acuity.as_ref().filter(|a| v.in_region && !a.readable) {
+        (
+            Outcome::VerificationFailed,
+            Some(format!(
+                "the acuity model: the {} mm gap spans {:.1} px (needs {:.1}), its ring {:.1} mm from wholly seen",
+                a.gap_m * 1e3,
+                a.pixels,
+                a.pixels_required,
+                a.ring_outside_m * 1e3
+            )),
+        )
     } else if v.in_region {
         let c = &report.thresholds;
         let which = match c.visibility_model {

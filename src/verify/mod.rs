@@ -1,7 +1,8 @@
 //! Post-execution verification (§III-F): everything recomputed from the *measured* joint state —
 //! e_axis, e_lat, d_axial (eq:observation_geometry), the region test
 //! (eq:observation_constraints), the bottom-visible ratio sampled (eq:ray_intersection,
-//! eq:aperture_test) and in closed form, success = in region and V ≥ V_min — plus diagnostics
+//! eq:aperture_test) and in closed form, success = in region and V ≥ V_min (and, with an acuity requirement, the acuity model's C
+//! readable: `observe::AcuityModel`) — plus diagnostics
 //! against the nominal single view.
 //!
 //! The nominal view puts the camera on the axis at `d_desired` looking along `a`, with its
@@ -11,4 +12,4 @@
 
 mod verification;
 
-pub use verification::{Verification, bottom_samples, nominal_view, verify};
+pub use verification::{AcuityCheck, Verification, bottom_samples, nominal_view, verify};

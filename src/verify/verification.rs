@@ -4,8 +4,8 @@ use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::observe::{
-    Constraints, Target, aperture_test, bottom_sample, gaze_error, observation_geometry,
-    visibility_closed_form, visibility_sampled,
+    AcuityModel, Constraints, Target, aperture_test, bottom_sample, gaze_error,
+    observation_geometry, visibility_closed_form, visibility_sampled,
 };
 use crate::robot::{Chain, Intrinsics, Iso, JointStateError, fk_tip_checked};
 
@@ -28,12 +28,33 @@ pub struct Verification {
     pub visibility_in_image: f64,
     /// Whether the state lies in C_obs.
     pub in_region: bool,
-    /// In region and V ≥ V_min.
+    /// In region and V ≥ V_min (and, with an acuity requirement, the acuity model's C
+    /// readable).
     pub success: bool,
+    /// With an acuity requirement (`observation.acuity`, or the ring `observation.read` asks
+    /// for): the acuity model at the measured state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acuity: Option<AcuityCheck>,
     /// Distance of the camera centre from the nominal view's, m (diagnostic).
     pub position_error_m: f64,
     /// Rotation angle between the camera and the nominal view, rad (diagnostic).
     pub angular_error_rad: f64,
+}
+
+/// The acuity model (README, "Reading the chart") at one state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct AcuityCheck {
+    /// The gap, m.
+    pub gap_m: f64,
+    /// Camera pixels across it required.
+    pub pixels_required: f64,
+    /// Camera pixels across it at the bottom's centre, worst direction on the bottom plane.
+    pub pixels: f64,
+    /// How far its ring (outer radius 2.5 gaps, at the bottom's centre) is from being wholly
+    /// seen through the aperture and inside the image, m.
+    pub ring_outside_m: f64,
+    /// Both hold.
+    pub readable: bool,
 }
 
 /// The nominal single view of a target (see the module docs for its roll).
@@ -104,6 +125,22 @@ pub fn verify(
     let visibility_in_image = in_image as f64 / f64::from(n.max(1));
     let in_region = c.contains(&g);
     let nominal = nominal_view(target, c.standoff_desired_m, base_from_world);
+    let acuity = c.acuity().map(|(gap, required)| {
+        let model = AcuityModel::new(target, intrinsics, gap, required, c.clearance_m);
+        let r = camera.rotation.matrix();
+        let a = model.at(
+            &centre,
+            &r.column(0).into_owned(),
+            &r.column(2).into_owned(),
+        );
+        AcuityCheck {
+            gap_m: gap,
+            pixels_required: required,
+            pixels: a.pixels,
+            ring_outside_m: a.ring_outside_m,
+            readable: a.readable(required),
+        }
+    });
     Ok(Verification {
         axis_error_rad: g.axis_error,
         lateral_error_m: g.lateral_error,
@@ -114,7 +151,9 @@ pub fn verify(
         visibility_in_image,
         in_region,
         success: in_region
-            && c.deciding_visibility(visibility, visibility_in_image) >= c.visibility_min,
+            && c.deciding_visibility(visibility, visibility_in_image) >= c.visibility_min
+            && acuity.as_ref().is_none_or(|a| a.readable),
+        acuity,
         position_error_m: (centre - nominal.translation.vector).norm(),
         angular_error_rad: (nominal.rotation.inverse() * camera.rotation).angle(),
     })

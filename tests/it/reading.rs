@@ -68,10 +68,40 @@ fn a_gap_too_small_for_the_view_fails_the_target_with_the_reason() {
     assert_eq!(t.outcome, Outcome::ReadFailed, "{:?}", t.reason);
     let verification = t.verification.as_ref().expect("verified first");
     assert!(verification.success, "the view itself is good");
+    let acuity = verification
+        .acuity
+        .as_ref()
+        .expect("the acuity model at the measured state");
+    assert!(acuity.readable && acuity.pixels < 2.0, "{acuity:?}");
     let reason = t.reason.as_deref().unwrap_or_default();
     assert!(
         reason.contains("0.5 mm ring") && reason.contains("px per gap"),
         "{reason}"
+    );
+}
+
+#[test]
+fn the_search_refuses_views_the_acuity_model_says_cannot_read_the_ring() {
+    let dir = scratch("reading-acuity");
+    let text =
+        std::fs::read_to_string(at("tests/fixtures/missions/read_far.yaml")).expect("fixture");
+    let strict = text.replace("  acuity: { gap: 0.5 mm, pixels: 0.5 }\n", "");
+    assert_ne!(strict, text);
+    let spec = dir.join("strict.yaml");
+    std::fs::write(&spec, strict).expect("spec");
+    let out = cylrun(&[
+        &spec.display().to_string(),
+        "--out",
+        &dir.join("run").display().to_string(),
+    ]);
+    assert_exit(&out, 1);
+    let report = crate::common::read_report(&dir.join("run"));
+    let t = &report.targets[0];
+    assert_eq!(t.outcome, Outcome::NoFeasibleView, "{:?}", t.reason);
+    assert!(
+        t.violated.iter().any(|v| v == "gap_pixels"),
+        "{:?}",
+        t.violated
     );
 }
 

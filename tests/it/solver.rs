@@ -171,6 +171,10 @@ fn optional_clearance_and_acuity_terms_hold_at_the_candidates() {
     assert!((depth_max - 0.369).abs() < 1e-9);
     for c in &candidates {
         assert!(c.terms.clearance.expect("clearance term") >= 0.01 - 1e-12);
+        // The acuity model: 3 px across the 1.8 mm gap, worst direction, and the ring seen;
+        // that bounds the depth by f g / 3 (a plane's smallest stretch is at most f / Z).
+        assert!(c.terms.gap_pixels.expect("acuity term") >= 3.0 - 1e-9);
+        assert_eq!(c.terms.acuity_ring, Some(0.0));
         assert!(c.terms.bottom_depth.expect("acuity term") <= depth_max + 1e-12);
     }
 }

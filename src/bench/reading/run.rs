@@ -13,7 +13,7 @@ use crate::read::{ReadStatus, grade, read_bottom};
 use crate::robot::{Intrinsics, Iso};
 
 /// Camera pixels across a gap that the acuity model calls enough to read it.
-pub const READABLE_PX: f64 = 2.0;
+pub const READABLE_PX: f64 = crate::observe::READ_PIXELS;
 
 /// One optotype of one view.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
