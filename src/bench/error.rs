@@ -35,3 +35,17 @@ pub enum BenchError {
         reason: String,
     },
 }
+
+/// A pool of `jobs` worker threads (at least one) for a benchmark's views or trials.
+///
+/// # Errors
+/// [`BenchError::Threads`] when the threads cannot start.
+pub fn pool(jobs: usize) -> Result<rayon::ThreadPool, BenchError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| BenchError::Threads {
+            jobs,
+            reason: e.to_string(),
+        })
+}

@@ -21,7 +21,7 @@ mod strategies;
 mod trial;
 
 pub use aggregate::{Row, Spread, aggregate, success_by_bin};
-pub use error::BenchError;
+pub use error::{BenchError, pool};
 pub use generate::{Configuration, Generated, TargetsFile, generate, read_targets};
 pub use run::{BenchRun, InvalidConfiguration, run_bench};
 pub use strategies::{

@@ -136,14 +136,7 @@ pub fn run_bench(
     let records: Vec<TrialRecord> = if jobs <= 1 {
         pairs.iter().map(trial).collect()
     } else {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs)
-            .build()
-            .map_err(|e| BenchError::Threads {
-                jobs,
-                reason: e.to_string(),
-            })?
-            .install(|| pairs.par_iter().map(trial).collect())
+        super::error::pool(jobs)?.install(|| pairs.par_iter().map(trial).collect())
     };
     let rows = aggregate(&records, strategies);
     Ok(BenchRun {

@@ -205,13 +205,7 @@ pub fn run_perception_bench(
         tick();
         records
     };
-    let records: Vec<Record> = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| BenchError::Threads {
-            jobs,
-            reason: e.to_string(),
-        })?
+    let records: Vec<Record> = crate::bench::pool(jobs)?
         .install(|| views.par_iter().map(one).collect::<Vec<_>>())
         .into_iter()
         .flatten()

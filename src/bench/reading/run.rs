@@ -99,14 +99,8 @@ pub fn run_reading_bench(
         tick();
         (records, t0.elapsed().as_secs_f64())
     };
-    let done: Vec<(Vec<ReadingRecord>, f64)> = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| BenchError::Threads {
-            jobs,
-            reason: e.to_string(),
-        })?
-        .install(|| views.par_iter().map(one).collect());
+    let done: Vec<(Vec<ReadingRecord>, f64)> =
+        crate::bench::pool(jobs)?.install(|| views.par_iter().map(one).collect());
     let mut times: Vec<f64> = done.iter().map(|(_, t)| *t).collect();
     times.sort_by(f64::total_cmp);
     Ok(ReadingBench {
