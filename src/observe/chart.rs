@@ -33,14 +33,33 @@ impl Optotype {
     /// Whether chart point `(x, y)` (m) is on this C's ink.
     pub fn on_ink(&self, x: f64, y: f64) -> bool {
         let (dx, dy) = (x - self.centre[0], y - self.centre[1]);
-        let r = dx.hypot(dy);
-        if r < self.inner_radius() || r > self.outer_radius() {
+        let r2 = dx * dx + dy * dy;
+        if r2 < self.inner_radius().powi(2) || r2 > self.outer_radius().powi(2) {
             return false;
         }
         let (sin, cos) = self.angle.sin_cos();
         let along = dx * cos + dy * sin;
         let across = -dx * sin + dy * cos;
         along <= 0.0 || across.abs() >= self.gap / 2.0
+    }
+
+    /// Whether the ink's edge may pass within `margin` (m) of chart point `(x, y)`: the two
+    /// circles, and the gap's straight sides (a superset of the points that near).
+    pub fn near_edge(&self, x: f64, y: f64, margin: f64) -> bool {
+        let (dx, dy) = (x - self.centre[0], y - self.centre[1]);
+        let (inner, outer) = (self.inner_radius(), self.outer_radius());
+        let r2 = dx * dx + dy * dy;
+        if r2 > (outer + margin).powi(2) || (inner > margin && r2 < (inner - margin).powi(2)) {
+            return false;
+        }
+        let r = r2.sqrt();
+        if (r - inner).abs() <= margin || (r - outer).abs() <= margin {
+            return true;
+        }
+        let (sin, cos) = self.angle.sin_cos();
+        let along = dx * cos + dy * sin;
+        let across = -dx * sin + dy * cos;
+        along >= -margin && (across.abs() - self.gap / 2.0).abs() <= margin
     }
 
     /// The named direction of the gap, when the angle is one of the eight.
@@ -60,6 +79,11 @@ impl Chart {
     /// Whether chart point `(x, y)` (m) is on any C's ink.
     pub fn on_ink(&self, x: f64, y: f64) -> bool {
         self.optotypes.iter().any(|o| o.on_ink(x, y))
+    }
+
+    /// Whether any C's edge may pass within `margin` (m) of chart point `(x, y)`.
+    pub fn near_edge(&self, x: f64, y: f64, margin: f64) -> bool {
+        self.optotypes.iter().any(|o| o.near_edge(x, y, margin))
     }
 
     /// One C of gap `gap` (m) at the centre, its gap at `angle` (rad).

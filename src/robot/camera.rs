@@ -97,9 +97,10 @@ impl Default for Sensor {
     }
 }
 
-/// The largest response exponent and supersampling accepted.
+/// The largest response exponent accepted.
 const MAX_GAMMA: f64 = 5.0;
-const MAX_SUPERSAMPLING: u32 = 8;
+/// The largest supersampling accepted (rays per pixel side).
+pub const MAX_SUPERSAMPLING: u32 = 8;
 
 impl Intrinsics {
     /// Every value that cannot work: a zero size, a focal length that is not positive, a

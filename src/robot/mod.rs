@@ -11,7 +11,7 @@ mod model;
 mod state;
 mod urdf;
 
-pub use camera::{Intrinsics, Response, Sensor};
+pub use camera::{Intrinsics, MAX_SUPERSAMPLING, Response, Sensor};
 pub use chain::{Body, Chain, Iso, Joint, Shape};
 pub use fk::{FkCache, fk_frames, fk_tip, jacobian, joint_local};
 pub use model::RobotModel;

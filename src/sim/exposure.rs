@@ -53,22 +53,23 @@ pub(super) fn expose(
                 Some(b) => b.down(y, &mut linear),
                 None => linear.copy_from_slice(&radiance.as_raw()[y * row..][..row]),
             }
-            for ((o, &l), n) in out.iter_mut().zip(&linear).zip(noise) {
-                *o = quantize(curve.grey(f64::from(l)) + n * sensor.noise);
+            let values = out.iter_mut().zip(&linear).zip(noise);
+            match &curve {
+                Curve::Table(table) => values.for_each(|((o, &l), n)| {
+                    *o = quantize(lookup(table, f64::from(l)) + n * sensor.noise);
+                }),
+                Curve::Exact(_) => values.for_each(|((o, &l), n)| {
+                    *o = quantize(curve.grey(f64::from(l)) + n * sensor.noise);
+                }),
             }
         });
     RgbImage::from_raw(w, h, pixels).expect("three channels per pixel")
 }
 
-/// `x.round().clamp(0.0, 255.0) as u8` without a call into libm.
+/// `x.round().clamp(0.0, 255.0) as u8` without a call into libm or a branch: the cast
+/// truncates towards zero and saturates.
 fn quantize(x: f64) -> u8 {
-    if x <= 0.0 {
-        0
-    } else if x >= 255.0 {
-        255
-    } else {
-        (x + 0.5) as u8
-    }
+    (x + 0.5) as u8
 }
 
 /// Entries of the sRGB table: linear interpolation between them is within 10⁻⁴ grey levels
@@ -100,14 +101,18 @@ impl Curve {
     fn grey(&self, l: f64) -> f64 {
         match self {
             Self::Exact(response) => 255.0 * response.encode(l),
-            Self::Table(table) => {
-                let at = l.clamp(0.0, 1.0) * SRGB_TABLE as f64;
-                let i = (at as usize).min(SRGB_TABLE - 1);
-                let f = at - i as f64;
-                table[i] + f * (table[i + 1] - table[i])
-            }
+            Self::Table(table) => lookup(table, l),
         }
     }
+}
+
+/// 255 × the encoded grey level of linear intensity `l`, interpolated in `table`.
+fn lookup(table: &[f64], l: f64) -> f64 {
+    let at = l.clamp(0.0, 1.0) * SRGB_TABLE as f64;
+    let i = (at as usize).min(SRGB_TABLE - 1);
+    let f = at - i as f64;
+    let [lo, hi] = [table[i], table[i + 1]];
+    lo + f * (hi - lo)
 }
 
 /// `imageproc::filter::gaussian_blur_f32`, bit for bit (its kernel, its edge clamping, its
@@ -130,19 +135,21 @@ impl Blur {
             .par_chunks_mut(3 * w)
             .zip(image.as_raw().par_chunks(3 * w))
             .for_each(|(out, row)| {
-                for x in 0..w {
-                    let interior = x >= half && x + half < w;
+                // The interior a tap at a time over the whole row (it vectorizes; each value
+                // still sums its taps in order), the clamped ends a value at a time.
+                let lo = half.min(w);
+                let interior = 3 * lo..3 * w.saturating_sub(half).max(lo);
+                for (tap, k) in kernel.iter().enumerate() {
+                    let from = &row[3 * tap..];
+                    for (o, &r) in out[interior.clone()].iter_mut().zip(from) {
+                        *o += r * k;
+                    }
+                }
+                for x in (0..w).filter(|&x| x < half || x + half >= w) {
                     for c in 0..3 {
                         let mut acc = 0f32;
-                        if interior {
-                            let window = &row[3 * (x - half) + c..];
-                            for (tap, k) in kernel.iter().enumerate() {
-                                acc += window[3 * tap] * k;
-                            }
-                        } else {
-                            for (tap, k) in kernel.iter().enumerate() {
-                                acc += row[3 * clamped(x, tap, half, w) + c] * k;
-                            }
+                        for (tap, k) in kernel.iter().enumerate() {
+                            acc += row[3 * clamped(x, tap, half, w) + c] * k;
                         }
                         out[3 * x + c] = acc;
                     }
@@ -156,18 +163,15 @@ impl Blur {
         }
     }
 
-    /// Row `y` of the blurred image.
+    /// Row `y` of the blurred image (`out` starts at zero): a tap at a time over the row, so
+    /// each value sums its taps in order.
     fn down(&self, y: usize, out: &mut [f32]) {
         let (row, half) = (3 * self.w, self.kernel.len() / 2);
-        let rows: Vec<&[f32]> = (0..self.kernel.len())
-            .map(|tap| &self.across[row * clamped(y, tap, half, self.h)..][..row])
-            .collect();
-        for (i, value) in out.iter_mut().enumerate() {
-            let mut acc = 0f32;
-            for (r, k) in rows.iter().zip(&self.kernel) {
-                acc += r[i] * k;
+        for (tap, k) in self.kernel.iter().enumerate() {
+            let from = &self.across[row * clamped(y, tap, half, self.h)..][..row];
+            for (o, &r) in out.iter_mut().zip(from) {
+                *o += r * k;
             }
-            *value = acc;
         }
     }
 }

@@ -1,16 +1,20 @@
 //! How the renderer integrates pixels. Flat surfaces (the background, a box's face) are shaded
 //! so smoothly that a ray every other pixel, interpolated, gives what a ray per pixel would
 //! (within a hundredth of a grey level); a tube gets a ray through every pixel centre; a pixel
-//! at an edge — its centre or a neighbour's sees another surface — integrates all its
-//! `n × n` rays, so edges are anti-aliased as a real sensor's are.
+//! at an edge — its centre or a neighbour's sees another surface, or its centre is within a
+//! pixel of a chart's stroke — integrates its `n × n` rays, so edges are anti-aliased as a
+//! real sensor's are (when its four corner rays see its centre's surface, the edge passes
+//! beside it and they stand for the grid).
 
 use image::GrayImage;
 use rayon::prelude::*;
 
 use super::exposure::{Radiance, subsamples};
-use super::raycast::Part;
 use super::render::{Prepared, RenderScene, Sample};
-use crate::robot::{Intrinsics, Iso};
+use crate::robot::{Intrinsics, Iso, MAX_SUPERSAMPLING};
+
+/// The most rays a pixel integrates.
+const MAX_RAYS: usize = (MAX_SUPERSAMPLING * MAX_SUPERSAMPLING) as usize;
 
 /// The coarse grid's spacing, px.
 const STEP: usize = 3;
@@ -51,35 +55,28 @@ fn flat(key: u64) -> bool {
     key >> 62 < 2
 }
 
-/// Whether a surface key is a tube's bottom: its chart's strokes may be thinner than a pixel,
-/// and fall between the centre rays.
-fn charted(key: u64) -> bool {
-    key >> 62 == 2 && (key >> 2) & 0b111 == Part::Bottom as u64
-}
-
-/// The pixels (row-major indices) whose centre ray or a neighbour's sees another surface or a
-/// chart, and those on the border (what lies just outside the image is not known).
-fn edge_pixels(keys: &[u64], w: usize, h: usize) -> Vec<usize> {
+/// The pixels (row-major indices) whose centre ray or a neighbour's sees another surface, or
+/// whose centre ray sees detail finer than a pixel ([`Sample::fine`]). `keys` are the
+/// surfaces of the centre rays of the image framed by one pixel on every side.
+fn edge_pixels(pixels: &[Sample], keys: &[u64], w: usize, h: usize) -> Vec<usize> {
+    let stride = w + 2;
     (0..h)
         .into_par_iter()
         .flat_map_iter(|y| {
             (0..w)
                 .filter(move |&x| {
-                    if y == 0 || y + 1 == h || x == 0 || x + 1 == w {
-                        return true;
-                    }
-                    let i = y * w + x;
+                    let i = (y + 1) * stride + x + 1;
                     let here = keys[i];
-                    charted(here)
+                    pixels[y * w + x].fine
                         || [
-                            i - w - 1,
-                            i - w,
-                            i - w + 1,
+                            i - stride - 1,
+                            i - stride,
+                            i - stride + 1,
                             i - 1,
                             i + 1,
-                            i + w - 1,
-                            i + w,
-                            i + w + 1,
+                            i + stride - 1,
+                            i + stride,
+                            i + stride + 1,
                         ]
                         .iter()
                         .any(|&n| keys[n] != here)
@@ -90,8 +87,11 @@ fn edge_pixels(keys: &[u64], w: usize, h: usize) -> Vec<usize> {
 }
 
 impl RenderScene {
-    /// One pixel at an edge: the mean colour of its rays at `offsets` (the ray through its
-    /// centre is `centre`), and the tube a mask gives it when at least half its rays agree.
+    /// One pixel at an edge: the mean colour of its rays at `offsets` (an `n × n` grid; the ray
+    /// through its centre is `centre`), and the tube a mask gives it when at least half its
+    /// rays agree. The grid's four corners go first: when they see the centre's surface and
+    /// no finer detail is near, the pixel lies on one side of the edge and they stand for
+    /// the rest of the grid (not in the reference mode, [`RenderScene::every_ray`]).
     fn pixel(
         &self,
         prep: &Prepared,
@@ -101,25 +101,52 @@ impl RenderScene {
         offsets: &[(f64, f64)],
         centre: &Sample,
     ) -> Sample {
-        let samples: Vec<Sample> = offsets
-            .iter()
-            .map(|&(du, dv)| match (du, dv) {
+        let n = offsets.len();
+        let side = k.sensor.supersampling.max(1) as usize;
+        let mut rays: [Option<Sample>; MAX_RAYS] = [None; MAX_RAYS];
+        let cast = |rays: &mut [Option<Sample>], i: usize| {
+            rays[i].get_or_insert_with(|| match offsets[i] {
                 (0.0, 0.0) => *centre,
-                _ => self.sample(prep, base_from_camera, k, u + du, v + dv),
-            })
-            .collect();
-        let colour = [0, 1, 2]
-            .map(|c| samples.iter().map(|s| s.colour[c]).sum::<f64>() / samples.len() as f64);
-        let vote = |pick: fn(&Sample) -> Option<u32>| {
-            samples.iter().filter_map(pick).find(|&t| {
-                2 * samples.iter().filter(|s| pick(s) == Some(t)).count() >= samples.len()
-            })
+                (du, dv) => self.sample(prep, base_from_camera, k, u + du, v + dv),
+            });
+        };
+        let corners = [0, side - 1, n - side, n - 1];
+        for i in corners {
+            cast(&mut rays, i);
+        }
+        let one_side = !self.every_ray
+            && !centre.fine
+            && corners
+                .iter()
+                .all(|&i| rays[i].is_some_and(|s| s.surface == centre.surface));
+        if one_side {
+            if let Some(i) = offsets.iter().position(|&o| o == (0.0, 0.0)) {
+                rays[i] = Some(*centre);
+            }
+        } else {
+            for i in 0..n {
+                cast(&mut rays, i);
+            }
+        }
+        let traced = || rays[..n].iter().flatten();
+        let m = traced().count();
+        let mut colour = [0.0; 3];
+        for s in traced() {
+            for (sum, c) in colour.iter_mut().zip(s.colour) {
+                *sum += c;
+            }
+        }
+        let vote = |of: fn(&Sample) -> Option<u32>| {
+            traced()
+                .filter_map(of)
+                .find(|&t| 2 * traced().filter(|s| of(s) == Some(t)).count() >= m)
         };
         Sample {
-            colour,
+            colour: colour.map(|c| c / m as f64),
             body: vote(|s| s.body),
             opening: vote(|s| s.opening),
-            surface: samples[0].surface,
+            surface: centre.surface,
+            fine: centre.fine,
         }
     }
 
@@ -168,44 +195,69 @@ impl RenderScene {
             let on = |g: &[usize], i: usize, v: usize| g[i] == v || g[i + 1] == v;
             (on(&grid.xs, gx, x) && on(&grid.ys, gy, y)) || !smooth[gy * (nx - 1) + gx]
         };
-        let one = |x: usize, y: usize| -> Sample {
-            let (gx, gy) = grid.cell(x, y);
-            let (x0, x1, y0, y1) = (grid.xs[gx], grid.xs[gx + 1], grid.ys[gy], grid.ys[gy + 1]);
-            if (x == x0 || x == x1) && (y == y0 || y == y1) {
-                return *at(
-                    gx + usize::from(x == x1 && x != x0),
-                    gy + usize::from(y == y1 && y != y0),
-                );
-            }
-            if !smooth[gy * (nx - 1) + gx] {
-                return ray(x, y);
-            }
-            let tx = (x - x0) as f64 / (x1 - x0) as f64;
-            let ty = (y - y0) as f64 / (y1 - y0) as f64;
-            let mix = |a: f64, b: f64, t: f64| a + (b - a) * t;
-            let colour = std::array::from_fn(|c| {
-                let top = mix(at(gx, gy).colour[c], at(gx + 1, gy).colour[c], tx);
-                let bottom = mix(at(gx, gy + 1).colour[c], at(gx + 1, gy + 1).colour[c], tx);
-                mix(top, bottom, ty)
-            });
-            Sample {
-                colour,
-                body: None,
-                opening: None,
-                surface: at(gx, gy).surface,
-            }
-        };
+        // Each row a cell at a time: a pixel on a corner is the coarse sample, one in a cell
+        // that is not smooth casts its ray, the others interpolate their cell's corners.
         let mut pixels = vec![Sample::default(); w * h];
         pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            for (x, sample) in row.iter_mut().enumerate() {
-                *sample = one(x, y);
+            let gy = grid.cell(0, y).1;
+            let (y0, y1) = (grid.ys[gy], grid.ys[gy + 1]);
+            let ty = (y - y0) as f64 / (y1 - y0) as f64;
+            let on_row = y == y0 || y == y1;
+            let corner_row = gy + usize::from(y == y1 && y != y0);
+            for gx in 0..nx - 1 {
+                let (x0, x1) = (grid.xs[gx], grid.xs[gx + 1]);
+                let end = if gx + 2 == nx { x1 + 1 } else { x1 };
+                let smooth_cell = smooth[gy * (nx - 1) + gx];
+                let (a, b) = (at(gx, gy), at(gx + 1, gy));
+                let (c, d) = (at(gx, gy + 1), at(gx + 1, gy + 1));
+                for (x, sample) in (x0..end).zip(&mut row[x0..end]) {
+                    *sample = if on_row && (x == x0 || x == x1) {
+                        *at(gx + usize::from(x == x1 && x != x0), corner_row)
+                    } else if !smooth_cell {
+                        ray(x, y)
+                    } else {
+                        let tx = (x - x0) as f64 / (x1 - x0) as f64;
+                        let mix = |p: f64, q: f64, t: f64| p + (q - p) * t;
+                        Sample {
+                            colour: std::array::from_fn(|ch| {
+                                let top = mix(a.colour[ch], b.colour[ch], tx);
+                                let bottom = mix(c.colour[ch], d.colour[ch], tx);
+                                mix(top, bottom, ty)
+                            }),
+                            body: None,
+                            opening: None,
+                            surface: a.surface,
+                            fine: false,
+                        }
+                    };
+                }
             }
         });
-        let keys: Vec<u64> = pixels.par_iter().map(|p| p.surface).collect();
         let edges = if self.every_ray {
             (0..w * h).collect()
         } else {
-            edge_pixels(&keys, w, h)
+            // The frame: what lies just outside the image decides whether a border pixel
+            // is at an edge.
+            let stride = w + 2;
+            let mut keys = vec![0u64; stride * (h + 2)];
+            keys.par_chunks_mut(stride)
+                .enumerate()
+                .for_each(|(row, out)| {
+                    let y = row as f64 - 1.0;
+                    let outside = |x: f64| self.sample(prep, base_from_camera, k, x, y).surface;
+                    if row == 0 || row == h + 1 {
+                        for (x, key) in out.iter_mut().enumerate() {
+                            *key = outside(x as f64 - 1.0);
+                        }
+                    } else {
+                        out[0] = outside(-1.0);
+                        out[w + 1] = outside(w as f64);
+                        for (key, p) in out[1..=w].iter_mut().zip(&pixels[(row - 1) * w..][..w]) {
+                            *key = p.surface;
+                        }
+                    }
+                });
+            edge_pixels(&pixels, &keys, w, h)
         };
         let mut refined = vec![Sample::default(); edges.len()];
         refined.par_iter_mut().zip(&edges).for_each(|(out, &i)| {
@@ -220,9 +272,13 @@ impl RenderScene {
         let (w, h) = (k.width, k.height);
         let mut linear = vec![0f32; 3 * pixels.len()];
         linear
-            .par_chunks_mut(3)
-            .zip(&pixels)
-            .for_each(|(out, p)| out.copy_from_slice(&p.colour.map(|c| c as f32)));
+            .par_chunks_mut(3 * w as usize)
+            .zip(pixels.par_chunks(w as usize))
+            .for_each(|(out, row)| {
+                for (o, p) in out.chunks_exact_mut(3).zip(row) {
+                    o.copy_from_slice(&p.colour.map(|c| c as f32));
+                }
+            });
         let radiance = Radiance::from_raw(w, h, linear).expect("three channels per pixel");
         // A tube's masks are empty outside the image rectangle its bounding sphere projects to.
         let mask = |tube: usize, pick: fn(&Sample) -> Option<u32>| {

@@ -67,74 +67,83 @@ pub(super) fn tube_hit(
 ) -> Option<(f64, Part, Vector3<f64>)> {
     let eps = 1e-9;
     let cap = t.length + (t.outer - t.inner);
-    let mut best: Option<(f64, Part, Vector3<f64>)> = None;
-    let mut consider = |tt: f64, part: Part, normal: Vector3<f64>| {
+    let mut best: Option<(f64, Part)> = None;
+    let mut consider = |tt: f64, part: Part| {
         if tt > eps && best.is_none_or(|b| tt < b.0) {
-            best = Some((tt, part, normal));
+            best = Some((tt, part));
         }
     };
     for tt in cylinder_hits(o, d, t.outer) {
-        let p = o + d * tt;
-        if (0.0..=cap).contains(&p.z) {
-            consider(tt, Part::Outer, Vector3::new(p.x, p.y, 0.0).normalize());
+        if (0.0..=cap).contains(&(o.z + d.z * tt)) {
+            consider(tt, Part::Outer);
         }
     }
     for tt in cylinder_hits(o, d, t.inner) {
-        let p = o + d * tt;
-        if (0.0..=t.length).contains(&p.z) {
-            consider(tt, Part::Inner, -Vector3::new(p.x, p.y, 0.0).normalize());
+        if (0.0..=t.length).contains(&(o.z + d.z * tt)) {
+            consider(tt, Part::Inner);
         }
     }
     if d.z.abs() > 1e-12 {
         let inv_dz = 1.0 / d.z;
-        for (z, part, n, lo, hi) in [
-            (0.0, Part::Rim, -Vector3::z(), t.inner, t.outer),
-            (t.length, Part::Bottom, -Vector3::z(), 0.0, t.inner),
-            (cap, Part::Cap, Vector3::z(), 0.0, t.outer),
+        for (z, part, lo, hi) in [
+            (0.0, Part::Rim, t.inner, t.outer),
+            (t.length, Part::Bottom, 0.0, t.inner),
+            (cap, Part::Cap, 0.0, t.outer),
         ] {
             let tt = (z - o.z) * inv_dz;
-            let p = o + d * tt;
-            let rho = p.x.hypot(p.y);
-            if rho >= lo && rho <= hi {
-                consider(tt, part, n);
+            let (x, y) = (o.x + d.x * tt, o.y + d.y * tt);
+            let rho2 = x * x + y * y;
+            if rho2 >= lo * lo && rho2 <= hi * hi {
+                consider(tt, part);
             }
         }
     }
-    best
+    // The normal of the nearest hit only.
+    best.map(|(tt, part)| {
+        let p = o + d * tt;
+        let normal = match part {
+            Part::Outer => unit(Vector3::new(p.x, p.y, 0.0)),
+            Part::Inner => -unit(Vector3::new(p.x, p.y, 0.0)),
+            Part::Rim | Part::Bottom => -Vector3::z(),
+            Part::Cap => Vector3::z(),
+        };
+        (tt, part, normal)
+    })
 }
 
-/// Ray–box (slab) intersection in the box frame: the entry distance, the face normal and the
-/// face (axis × 2 + positive side).
+/// Ray–box (slab) intersection in the box frame: the entry distance and the face entered
+/// (axis × 2 + positive side; [`face_normal`]).
 pub(super) fn box_hit(
     o: &Vector3<f64>,
     d: &Vector3<f64>,
     h: &Vector3<f64>,
-) -> Option<(f64, Vector3<f64>, usize)> {
-    let (mut near, mut far) = (f64::NEG_INFINITY, f64::INFINITY);
-    let mut normal = Vector3::zeros();
-    let mut face = 0;
+) -> Option<(f64, usize)> {
+    let (mut near, mut far, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0);
     for i in 0..3 {
-        if d[i].abs() < 1e-12 {
-            if o[i].abs() > h[i] {
+        let (oi, di, hi) = (o[i], d[i], h[i]);
+        if di.abs() < 1e-12 {
+            if oi.abs() > hi {
                 return None;
             }
             continue;
         }
-        let inv = 1.0 / d[i];
-        let (mut t0, mut t1) = ((-h[i] - o[i]) * inv, (h[i] - o[i]) * inv);
-        let mut n = Vector3::zeros();
-        n[i] = -d[i].signum();
-        if t0 > t1 {
-            std::mem::swap(&mut t0, &mut t1);
-        }
+        let inv = 1.0 / di;
+        let (a, b) = ((-hi - oi) * inv, (hi - oi) * inv);
+        let (t0, t1) = if a <= b { (a, b) } else { (b, a) };
         if t0 > near {
             near = t0;
-            normal = n;
-            face = 2 * i + usize::from(n[i] > 0.0);
+            axis = i;
         }
         far = far.min(t1);
     }
-    (near <= far && near > 1e-9).then_some((near, normal, face))
+    (near <= far && near > 1e-9).then(|| (near, 2 * axis + usize::from(d[axis] < 0.0)))
+}
+
+/// The outward normal of a box's face (axis × 2 + positive side).
+pub(super) fn face_normal(face: usize) -> Vector3<f64> {
+    let mut n = Vector3::zeros();
+    n[face / 2] = if face % 2 == 1 { 1.0 } else { -1.0 };
+    n
 }
 
 /// `v` scaled to unit length (one division, not three).

@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::exposure::{expose, sensor_noise};
-use super::raycast::{Part, Sphere, TubeShape, box_hit, tube_hit, unit};
+use super::raycast::{Part, Sphere, TubeShape, box_hit, face_normal, tube_hit, unit};
 use crate::observe::Chart;
 use crate::robot::{Intrinsics, Iso};
 
@@ -35,13 +35,11 @@ pub struct RenderTube {
 }
 
 impl RenderTube {
-    /// Whether a base-frame point lies in the tube's volume, its cavity included.
-    fn contains(&self, p: &Vector3<f64>) -> bool {
-        let local = self
-            .base_from_tube
-            .inverse_transform_point(&Point3::from(*p));
+    /// Whether a point (tube frame) lies in the tube's volume, its cavity included.
+    fn contains(&self, local: &Vector3<f64>) -> bool {
         let cap = self.length + (self.outer - self.inner);
-        (-1e-9..=cap).contains(&local.z) && local.x.hypot(local.y) <= self.outer
+        (-1e-9..=cap).contains(&local.z)
+            && local.x * local.x + local.y * local.y <= self.outer * self.outer
     }
 
     /// A sphere around the tube, in the base frame: most rays miss every tube, and this lets
@@ -217,14 +215,15 @@ pub struct RenderScene {
 }
 
 /// What one ray sees: its colour, the tube it hits, the tube it enters through the aperture,
-/// and the surface it hits ([`Surface::key`]: a pixel whose neighbourhood sees one surface is
-/// shaded smoothly).
+/// the surface it hits ([`Surface::key`]: a pixel whose neighbourhood sees one surface is
+/// shaded smoothly), and whether detail finer than a pixel is near (a chart's stroke).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(super) struct Sample {
     pub(super) colour: [f64; 3],
     pub(super) body: Option<u32>,
     pub(super) opening: Option<u32>,
     pub(super) surface: u64,
+    pub(super) fine: bool,
 }
 
 /// A surface of the scene over which shading varies smoothly: no edge, no change of albedo.
@@ -293,14 +292,18 @@ enum Hit {
         index: usize,
         part: Part,
         normal: Vector3<f64>,
+        /// The point hit and the ray's direction, in the tube frame.
         local: Vector3<f64>,
+        direction: Vector3<f64>,
     },
 }
 
-/// Whether a point of the bottom (tube frame) is on the chart's ink.
-fn on_ink(local: &Vector3<f64>, t: &RenderTube) -> bool {
+/// Whether a point of the bottom (tube frame) is on the chart's ink, and whether the ink's
+/// edge passes within `margin` (m) of it.
+fn on_ink(local: &Vector3<f64>, t: &RenderTube, margin: f64) -> (bool, bool) {
     let [right, up] = &t.chart_axes;
-    t.chart.on_ink(local.dot(right), local.dot(up))
+    let (x, y) = (local.dot(right), local.dot(up));
+    (t.chart.on_ink(x, y), t.chart.near_edge(x, y, margin))
 }
 
 /// Albedo of a tube part (the bottom's `ink` is the chart's).
@@ -331,10 +334,12 @@ impl RenderScene {
             let d = frame.rotation * dir;
             // A pipe is mounted into the fixture: where its volume cuts a box, the box is
             // cut away (a tilted pipe's closed end sits half inside the beam's face).
-            if let Some((t, n, face)) = box_hit(&frame.origin, &d, &b.half)
+            if let Some((t, face)) = box_hit(&frame.origin, &d, &b.half)
                 && t < best.0
                 && !self.tubes.iter().enumerate().any(|(i, tube)| {
-                    prep.may_hit(i, at, origin, dir) && tube.contains(&(origin + dir * t))
+                    let frame = &prep.tubes[i];
+                    prep.may_hit(i, at, origin, dir)
+                        && tube.contains(&(frame.origin + frame.rotation * (dir * t)))
                 })
             {
                 best = (
@@ -342,7 +347,7 @@ impl RenderScene {
                     Hit::Box {
                         index,
                         face,
-                        normal: b.base_from_box.rotation * n,
+                        normal: b.base_from_box.rotation * face_normal(face),
                     },
                 );
             }
@@ -369,6 +374,7 @@ impl RenderScene {
                         part,
                         normal: tube.base_from_tube.rotation * n,
                         local,
+                        direction: d,
                     },
                 );
             }
@@ -377,23 +383,16 @@ impl RenderScene {
     }
 
     /// Whether the ray from the camera enters tube `index` through its aperture: it crosses the
-    /// opening disk before anything else.
-    fn through_opening(
-        &self,
-        prep: &Prepared,
-        dir: &Vector3<f64>,
-        index: usize,
-        first: f64,
-    ) -> bool {
+    /// opening disk before anything else (`d`: its direction in the tube frame).
+    fn through_opening(&self, prep: &Prepared, d: &Vector3<f64>, index: usize, first: f64) -> bool {
         let tube = &self.tubes[index];
-        let frame = &prep.tubes[index];
-        let (o, d) = (frame.origin, frame.rotation * dir);
+        let o = prep.tubes[index].origin;
         if d.z.abs() < 1e-12 {
             return false;
         }
         let t = -o.z / d.z;
         let p = o + d * t;
-        t > 0.0 && t <= first + 1e-9 && p.x.hypot(p.y) < tube.inner
+        t > 0.0 && t <= first + 1e-9 && p.x * p.x + p.y * p.y < tube.inner * tube.inner
     }
 
     /// Ambient plus Lambertian and Blinn–Phong specular terms of the room light and of the
@@ -443,6 +442,7 @@ impl RenderScene {
                     body: None,
                     opening: None,
                     surface: Surface::Background.key(),
+                    fine: false,
                 }
             }
             Hit::Box {
@@ -461,12 +461,14 @@ impl RenderScene {
                 body: None,
                 opening: None,
                 surface: Surface::Box(index, face).key(),
+                fine: false,
             },
             Hit::Tube {
                 index,
                 part,
                 normal,
                 local,
+                direction,
             } => {
                 let tube = &self.tubes[index];
                 let inside = match part {
@@ -475,7 +477,13 @@ impl RenderScene {
                     }
                     _ => 1.0,
                 };
-                let ink = part == Part::Bottom && on_ink(&local, tube);
+                // A pixel's rays fall within a pixel of its centre: t / f across the ray,
+                // stretched by the incidence on the bottom.
+                let margin = t / (k.fx.min(k.fy) * normal.dot(&dir).abs().max(1e-3));
+                let (ink, fine) = match part {
+                    Part::Bottom => on_ink(&local, tube, margin),
+                    _ => (false, false),
+                };
                 let colour = self.shade(
                     &point,
                     &normal,
@@ -484,12 +492,13 @@ impl RenderScene {
                     tube_albedo(part, ink),
                     inside,
                 );
-                let entered = self.through_opening(prep, &dir, index, t);
+                let entered = self.through_opening(prep, &direction, index, t);
                 Sample {
                     colour,
                     body: Some(index as u32),
                     opening: entered.then_some(index as u32),
                     surface: Surface::Tube(index, part, ink, entered).key(),
+                    fine,
                 }
             }
         }
@@ -532,66 +541,5 @@ impl RenderScene {
             opening,
             truth,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn scene() -> (RenderScene, Iso, Intrinsics) {
-        // A tube 30 cm in front of the camera, facing it, tilted 20° about x.
-        let camera = Iso::identity();
-        let tube = RenderTube {
-            id: "t".to_owned(),
-            base_from_tube: Iso::from_parts(
-                nalgebra::Translation3::new(0.0, 0.0, 0.3),
-                nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), 20f64.to_radians()),
-            ),
-            inner: 0.025,
-            outer: 0.03,
-            length: 0.055,
-            chart: Chart::single(5.8e-3, 0.0),
-            chart_axes: [Vector3::x(), Vector3::y()],
-        };
-        let s = RenderScene {
-            tubes: vec![tube],
-            boxes: Vec::new(),
-            light: Vector3::new(0.0, -0.5, 0.0),
-            headlight: 0.0,
-            seed: 1,
-            every_ray: false,
-        };
-        (s, camera, Intrinsics::default())
-    }
-
-    #[test]
-    fn the_opening_mask_is_the_projected_aperture_inside_the_body() {
-        let (s, camera, k) = scene();
-        let r = s.render(&camera, &k);
-        let opening = r.opening[0].pixels().filter(|p| p.0[0] > 0).count();
-        let body = r.body[0].pixels().filter(|p| p.0[0] > 0).count();
-        // The aperture of 25 mm at 30 cm, foreshortened by cos 20°: π (615·0.025/0.3)² cos 20°.
-        let expected =
-            std::f64::consts::PI * (615.0 * 0.025 / 0.3f64).powi(2) * 20f64.to_radians().cos();
-        assert!(
-            (opening as f64 - expected).abs() / expected < 0.06,
-            "{opening} vs {expected:.0}"
-        );
-        assert!(body > opening);
-        for (b, o) in r.body[0].pixels().zip(r.opening[0].pixels()) {
-            assert!(o.0[0] == 0 || b.0[0] > 0, "opening pixels are body pixels");
-        }
-        let t = &r.truth[0];
-        assert!((t.opening_camera_m[2] - 0.3).abs() < 1e-12);
-    }
-
-    #[test]
-    fn noise_is_seeded() {
-        let (mut s, camera, k) = scene();
-        let a = s.render(&camera, &k).rgb;
-        assert_eq!(a, s.render(&camera, &k).rgb);
-        s.seed = 2;
-        assert_ne!(a, s.render(&camera, &k).rgb, "another seed, other noise");
     }
 }

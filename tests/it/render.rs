@@ -3,12 +3,17 @@
 //! with every pixel integrating all its 3 × 3 rays (`RenderScene::every_ray`, the renderer
 //! before it interpolated flat surfaces), with the sensor noise off. The masks must be the
 //! same pixel for pixel; the image may differ by one grey level where a flat surface is
-//! interpolated or shaded from one ray.
+//! interpolated, a surface is shaded from the pixel's centre ray, or an edge pixel's four
+//! corner rays stand for its nine. Both views hold charts whose strokes are thinner than a
+//! pixel. Then one tube in front of the camera: its masks, and the seeded noise.
 
 use std::path::Path;
 
 use cylrun::mission::{TargetSource, load_mission};
-use cylrun::sim::SimCamera;
+use cylrun::observe::Chart;
+use cylrun::robot::{Intrinsics, Iso};
+use cylrun::sim::{RenderScene, RenderTube, SimCamera};
+use nalgebra::Vector3;
 
 #[test]
 fn captures_show_what_they_show_when_every_pixel_casts_all_its_rays() {
@@ -53,4 +58,60 @@ fn captures_show_what_they_show_when_every_pixel_casts_all_its_rays() {
             "{name}: the pipes are in view"
         );
     }
+}
+
+/// A tube 30 cm in front of the camera, facing it, tilted 20° about x.
+fn one_tube() -> (RenderScene, Iso, Intrinsics) {
+    let camera = Iso::identity();
+    let tube = RenderTube {
+        id: "t".to_owned(),
+        base_from_tube: Iso::from_parts(
+            nalgebra::Translation3::new(0.0, 0.0, 0.3),
+            nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), 20f64.to_radians()),
+        ),
+        inner: 0.025,
+        outer: 0.03,
+        length: 0.055,
+        chart: Chart::single(5.8e-3, 0.0),
+        chart_axes: [Vector3::x(), Vector3::y()],
+    };
+    let s = RenderScene {
+        tubes: vec![tube],
+        boxes: Vec::new(),
+        light: Vector3::new(0.0, -0.5, 0.0),
+        headlight: 0.0,
+        seed: 1,
+        every_ray: false,
+    };
+    (s, camera, Intrinsics::default())
+}
+
+#[test]
+fn the_opening_mask_is_the_projected_aperture_inside_the_body() {
+    let (s, camera, k) = one_tube();
+    let r = s.render(&camera, &k);
+    let opening = r.opening[0].pixels().filter(|p| p.0[0] > 0).count();
+    let body = r.body[0].pixels().filter(|p| p.0[0] > 0).count();
+    // The aperture of 25 mm at 30 cm, foreshortened by cos 20°: π (615·0.025/0.3)² cos 20°.
+    let expected =
+        std::f64::consts::PI * (615.0 * 0.025 / 0.3f64).powi(2) * 20f64.to_radians().cos();
+    assert!(
+        (opening as f64 - expected).abs() / expected < 0.06,
+        "{opening} vs {expected:.0}"
+    );
+    assert!(body > opening);
+    for (b, o) in r.body[0].pixels().zip(r.opening[0].pixels()) {
+        assert!(o.0[0] == 0 || b.0[0] > 0, "opening pixels are body pixels");
+    }
+    let t = &r.truth[0];
+    assert!((t.opening_camera_m[2] - 0.3).abs() < 1e-12);
+}
+
+#[test]
+fn noise_is_seeded() {
+    let (mut s, camera, k) = one_tube();
+    let a = s.render(&camera, &k).rgb;
+    assert_eq!(a, s.render(&camera, &k).rgb);
+    s.seed = 2;
+    assert_ne!(a, s.render(&camera, &k).rgb, "another seed, other noise");
 }
