@@ -55,10 +55,19 @@ fn flat(key: u64) -> bool {
     key >> 62 < 2
 }
 
+/// The bit of a pixel's key that says its centre ray sees detail finer than a pixel
+/// ([`Sample::fine`]); no surface key uses it.
+const FINE: u64 = 1 << 61;
+
+/// A centre ray's key: its surface, and whether finer detail is near.
+fn key(s: &Sample) -> u64 {
+    s.surface | if s.fine { FINE } else { 0 }
+}
+
 /// The pixels (row-major indices) whose centre ray or a neighbour's sees another surface, or
-/// whose centre ray sees detail finer than a pixel ([`Sample::fine`]). `keys` are the
-/// surfaces of the centre rays of the image framed by one pixel on every side.
-fn edge_pixels(pixels: &[Sample], keys: &[u64], w: usize, h: usize) -> Vec<usize> {
+/// whose centre ray sees detail finer than a pixel. `keys` are the centre rays' [`key`]s of
+/// the image framed by one pixel on every side.
+fn edge_pixels(keys: &[u64], w: usize, h: usize) -> Vec<usize> {
     let stride = w + 2;
     (0..h)
         .into_par_iter()
@@ -67,7 +76,7 @@ fn edge_pixels(pixels: &[Sample], keys: &[u64], w: usize, h: usize) -> Vec<usize
                 .filter(move |&x| {
                     let i = (y + 1) * stride + x + 1;
                     let here = keys[i];
-                    pixels[y * w + x].fine
+                    here & FINE != 0
                         || [
                             i - stride - 1,
                             i - stride,
@@ -79,7 +88,7 @@ fn edge_pixels(pixels: &[Sample], keys: &[u64], w: usize, h: usize) -> Vec<usize
                             i + stride + 1,
                         ]
                         .iter()
-                        .any(|&n| keys[n] != here)
+                        .any(|&n| (keys[n] ^ here) & !FINE != 0)
                 })
                 .map(move |x| y * w + x)
         })
@@ -196,68 +205,78 @@ impl RenderScene {
             (on(&grid.xs, gx, x) && on(&grid.ys, gy, y)) || !smooth[gy * (nx - 1) + gx]
         };
         // Each row a cell at a time: a pixel on a corner is the coarse sample, one in a cell
-        // that is not smooth casts its ray, the others interpolate their cell's corners.
+        // that is not smooth casts its ray, the others interpolate their cell's corners. The
+        // row's intensities and keys are written as it goes; the keys frame the image with
+        // the rays one pixel outside it, which decide whether a border pixel is at an edge.
+        let stride = w + 2;
+        let outside = |x: f64, y: f64| key(&self.sample(prep, base_from_camera, k, x, y));
         let mut pixels = vec![Sample::default(); w * h];
-        pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            let gy = grid.cell(0, y).1;
-            let (y0, y1) = (grid.ys[gy], grid.ys[gy + 1]);
-            let ty = (y - y0) as f64 / (y1 - y0) as f64;
-            let on_row = y == y0 || y == y1;
-            let corner_row = gy + usize::from(y == y1 && y != y0);
-            for gx in 0..nx - 1 {
-                let (x0, x1) = (grid.xs[gx], grid.xs[gx + 1]);
-                let end = if gx + 2 == nx { x1 + 1 } else { x1 };
-                let smooth_cell = smooth[gy * (nx - 1) + gx];
-                let (a, b) = (at(gx, gy), at(gx + 1, gy));
-                let (c, d) = (at(gx, gy + 1), at(gx + 1, gy + 1));
-                for (x, sample) in (x0..end).zip(&mut row[x0..end]) {
-                    *sample = if on_row && (x == x0 || x == x1) {
-                        *at(gx + usize::from(x == x1 && x != x0), corner_row)
-                    } else if !smooth_cell {
-                        ray(x, y)
-                    } else {
-                        let tx = (x - x0) as f64 / (x1 - x0) as f64;
-                        let mix = |p: f64, q: f64, t: f64| p + (q - p) * t;
-                        Sample {
-                            colour: std::array::from_fn(|ch| {
-                                let top = mix(a.colour[ch], b.colour[ch], tx);
-                                let bottom = mix(c.colour[ch], d.colour[ch], tx);
-                                mix(top, bottom, ty)
-                            }),
-                            body: None,
-                            opening: None,
-                            surface: a.surface,
-                            fine: false,
-                        }
-                    };
+        let mut linear = vec![0f32; 3 * w * h];
+        let mut keys = vec![0u64; stride * (h + 2)];
+        let (top, rest) = keys.split_at_mut(stride);
+        let (inner, bottom) = rest.split_at_mut(stride * h);
+        pixels
+            .par_chunks_mut(w)
+            .zip(linear.par_chunks_mut(3 * w))
+            .zip(inner.par_chunks_mut(stride))
+            .enumerate()
+            .for_each(|(y, ((row, intensity), keys))| {
+                let gy = grid.cell(0, y).1;
+                let (y0, y1) = (grid.ys[gy], grid.ys[gy + 1]);
+                let ty = (y - y0) as f64 / (y1 - y0) as f64;
+                let on_row = y == y0 || y == y1;
+                let corner_row = gy + usize::from(y == y1 && y != y0);
+                for gx in 0..nx - 1 {
+                    let (x0, x1) = (grid.xs[gx], grid.xs[gx + 1]);
+                    let end = if gx + 2 == nx { x1 + 1 } else { x1 };
+                    let smooth_cell = smooth[gy * (nx - 1) + gx];
+                    let (a, b) = (at(gx, gy), at(gx + 1, gy));
+                    let (c, d) = (at(gx, gy + 1), at(gx + 1, gy + 1));
+                    for (x, sample) in (x0..end).zip(&mut row[x0..end]) {
+                        *sample = if on_row && (x == x0 || x == x1) {
+                            *at(gx + usize::from(x == x1 && x != x0), corner_row)
+                        } else if !smooth_cell {
+                            ray(x, y)
+                        } else {
+                            let tx = (x - x0) as f64 / (x1 - x0) as f64;
+                            let mix = |p: f64, q: f64, t: f64| p + (q - p) * t;
+                            Sample {
+                                colour: std::array::from_fn(|ch| {
+                                    let top = mix(a.colour[ch], b.colour[ch], tx);
+                                    let bottom = mix(c.colour[ch], d.colour[ch], tx);
+                                    mix(top, bottom, ty)
+                                }),
+                                body: None,
+                                opening: None,
+                                surface: a.surface,
+                                fine: false,
+                            }
+                        };
+                    }
                 }
-            }
-        });
+                for ((s, out), key_out) in row
+                    .iter()
+                    .zip(intensity.chunks_exact_mut(3))
+                    .zip(&mut keys[1..=w])
+                {
+                    out.copy_from_slice(&s.colour.map(|c| c as f32));
+                    *key_out = key(s);
+                }
+                if !self.every_ray {
+                    keys[0] = outside(-1.0, y as f64);
+                    keys[w + 1] = outside(w as f64, y as f64);
+                }
+            });
         let edges = if self.every_ray {
             (0..w * h).collect()
         } else {
-            // The frame: what lies just outside the image decides whether a border pixel
-            // is at an edge.
-            let stride = w + 2;
-            let mut keys = vec![0u64; stride * (h + 2)];
-            keys.par_chunks_mut(stride)
-                .enumerate()
-                .for_each(|(row, out)| {
-                    let y = row as f64 - 1.0;
-                    let outside = |x: f64| self.sample(prep, base_from_camera, k, x, y).surface;
-                    if row == 0 || row == h + 1 {
-                        for (x, key) in out.iter_mut().enumerate() {
-                            *key = outside(x as f64 - 1.0);
-                        }
-                    } else {
-                        out[0] = outside(-1.0);
-                        out[w + 1] = outside(w as f64);
-                        for (key, p) in out[1..=w].iter_mut().zip(&pixels[(row - 1) * w..][..w]) {
-                            *key = p.surface;
-                        }
-                    }
-                });
-            edge_pixels(&pixels, &keys, w, h)
+            for (frame, y) in [(top, -1.0), (bottom, h as f64)] {
+                frame
+                    .par_iter_mut()
+                    .enumerate()
+                    .for_each(|(x, key)| *key = outside(x as f64 - 1.0, y));
+            }
+            edge_pixels(&keys, w, h)
         };
         let mut refined = vec![Sample::default(); edges.len()];
         refined.par_iter_mut().zip(&edges).for_each(|(out, &i)| {
@@ -267,18 +286,10 @@ impl RenderScene {
             *out = self.pixel(prep, base_from_camera, k, at, &offsets, &centre);
         });
         for (&i, sample) in edges.iter().zip(refined) {
+            linear[3 * i..3 * i + 3].copy_from_slice(&sample.colour.map(|c| c as f32));
             pixels[i] = sample;
         }
         let (w, h) = (k.width, k.height);
-        let mut linear = vec![0f32; 3 * pixels.len()];
-        linear
-            .par_chunks_mut(3 * w as usize)
-            .zip(pixels.par_chunks(w as usize))
-            .for_each(|(out, row)| {
-                for (o, p) in out.chunks_exact_mut(3).zip(row) {
-                    o.copy_from_slice(&p.colour.map(|c| c as f32));
-                }
-            });
         let radiance = Radiance::from_raw(w, h, linear).expect("three channels per pixel");
         // A tube's masks are empty outside the image rectangle its bounding sphere projects to.
         let mask = |tube: usize, pick: fn(&Sample) -> Option<u32>| {

@@ -531,7 +531,7 @@ impl RenderScene {
                     id: t.id.clone(),
                     opening_camera_m: o.into(),
                     axis_camera: a.into(),
-                    opening_pixels: mask.pixels().filter(|p| p.0[0] > 0).count(),
+                    opening_pixels: mask.as_raw().iter().filter(|&&v| v > 0).count(),
                 }
             })
             .collect();
