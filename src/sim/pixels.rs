@@ -13,6 +13,15 @@ use super::exposure::{Radiance, subsamples};
 use super::render::{Prepared, RenderScene, Sample};
 use crate::robot::{Intrinsics, Iso, MAX_SUPERSAMPLING};
 
+/// What the rays give a view: its linear intensity and, per tube, its body and opening masks
+/// and the number of pixels in the opening's.
+pub(super) struct Cast {
+    pub(super) radiance: Radiance,
+    pub(super) body: Vec<GrayImage>,
+    pub(super) opening: Vec<GrayImage>,
+    pub(super) opening_pixels: Vec<usize>,
+}
+
 /// The most rays a pixel integrates.
 const MAX_RAYS: usize = (MAX_SUPERSAMPLING * MAX_SUPERSAMPLING) as usize;
 
@@ -159,13 +168,8 @@ impl RenderScene {
         }
     }
 
-    /// Linear intensity and each tube's body and opening masks (see the module's comment).
-    pub(super) fn cast(
-        &self,
-        prep: &Prepared,
-        base_from_camera: &Iso,
-        k: &Intrinsics,
-    ) -> (Radiance, Vec<GrayImage>, Vec<GrayImage>) {
+    /// What the rays give the view (see the module's comment).
+    pub(super) fn cast(&self, prep: &Prepared, base_from_camera: &Iso, k: &Intrinsics) -> Cast {
         let (w, h) = (k.width as usize, k.height as usize);
         let offsets = subsamples(k.sensor.supersampling);
         let ray = |x: usize, y: usize| self.sample(prep, base_from_camera, k, x as f64, y as f64);
@@ -197,34 +201,30 @@ impl RenderScene {
                     })
             })
             .collect();
-        // Whether a ray goes through pixel (x, y)'s centre: on the grid, or in a cell that is
-        // not smooth.
-        let traced = |x: usize, y: usize| {
-            let (gx, gy) = grid.cell(x, y);
-            let on = |g: &[usize], i: usize, v: usize| g[i] == v || g[i + 1] == v;
-            (on(&grid.xs, gx, x) && on(&grid.ys, gy, y)) || !smooth[gy * (nx - 1) + gx]
-        };
         // Each row a cell at a time: a pixel on a corner is the coarse sample, one in a cell
         // that is not smooth casts its ray, the others interpolate their cell's corners. The
-        // row's intensities and keys are written as it goes; the keys frame the image with
-        // the rays one pixel outside it, which decide whether a border pixel is at an edge.
+        // row's intensities and keys are written as it goes (the keys frame the image with
+        // the rays one pixel outside it, which decide whether a border pixel is at an edge);
+        // its pixels with a centre ray keep their samples, by column.
         let stride = w + 2;
         let outside = |x: f64, y: f64| key(&self.sample(prep, base_from_camera, k, x, y));
-        let mut pixels = vec![Sample::default(); w * h];
         let mut linear = vec![0f32; 3 * w * h];
         let mut keys = vec![0u64; stride * (h + 2)];
         let (top, rest) = keys.split_at_mut(stride);
         let (inner, bottom) = rest.split_at_mut(stride * h);
-        pixels
-            .par_chunks_mut(w)
-            .zip(linear.par_chunks_mut(3 * w))
+        let traced: Vec<Vec<(usize, Sample)>> = linear
+            .par_chunks_mut(3 * w)
             .zip(inner.par_chunks_mut(stride))
             .enumerate()
-            .for_each(|(y, ((row, intensity), keys))| {
+            .map(|(y, (intensity, keys))| {
                 let gy = grid.cell(0, y).1;
                 let (y0, y1) = (grid.ys[gy], grid.ys[gy + 1]);
                 let ty = (y - y0) as f64 / (y1 - y0) as f64;
                 let on_row = y == y0 || y == y1;
+                let cells = &smooth[gy * (nx - 1)..][..nx - 1];
+                let rays = cells.iter().zip(grid.xs.windows(2));
+                let rays: usize = rays.filter(|(s, _)| !**s).map(|(_, x)| x[1] - x[0]).sum();
+                let mut traced = Vec::with_capacity(rays + 1 + if on_row { nx } else { 0 });
                 let corner_row = gy + usize::from(y == y1 && y != y0);
                 for gx in 0..nx - 1 {
                     let (x0, x1) = (grid.xs[gx], grid.xs[gx + 1]);
@@ -232,41 +232,37 @@ impl RenderScene {
                     let smooth_cell = smooth[gy * (nx - 1) + gx];
                     let (a, b) = (at(gx, gy), at(gx + 1, gy));
                     let (c, d) = (at(gx, gy + 1), at(gx + 1, gy + 1));
-                    for (x, sample) in (x0..end).zip(&mut row[x0..end]) {
-                        *sample = if on_row && (x == x0 || x == x1) {
-                            *at(gx + usize::from(x == x1 && x != x0), corner_row)
-                        } else if !smooth_cell {
-                            ray(x, y)
+                    for x in x0..end {
+                        let corner = on_row && (x == x0 || x == x1);
+                        let (colour, surface) = if corner || !smooth_cell {
+                            let s = if corner {
+                                *at(gx + usize::from(x == x1 && x != x0), corner_row)
+                            } else {
+                                ray(x, y)
+                            };
+                            traced.push((x, s));
+                            (s.colour, key(&s))
                         } else {
                             let tx = (x - x0) as f64 / (x1 - x0) as f64;
                             let mix = |p: f64, q: f64, t: f64| p + (q - p) * t;
-                            Sample {
-                                colour: std::array::from_fn(|ch| {
-                                    let top = mix(a.colour[ch], b.colour[ch], tx);
-                                    let bottom = mix(c.colour[ch], d.colour[ch], tx);
-                                    mix(top, bottom, ty)
-                                }),
-                                body: None,
-                                opening: None,
-                                surface: a.surface,
-                                fine: false,
-                            }
+                            let colour = std::array::from_fn(|ch| {
+                                let top = mix(a.colour[ch], b.colour[ch], tx);
+                                let bottom = mix(c.colour[ch], d.colour[ch], tx);
+                                mix(top, bottom, ty)
+                            });
+                            (colour, a.surface)
                         };
+                        intensity[3 * x..3 * x + 3].copy_from_slice(&colour.map(|c| c as f32));
+                        keys[x + 1] = surface;
                     }
-                }
-                for ((s, out), key_out) in row
-                    .iter()
-                    .zip(intensity.chunks_exact_mut(3))
-                    .zip(&mut keys[1..=w])
-                {
-                    out.copy_from_slice(&s.colour.map(|c| c as f32));
-                    *key_out = key(s);
                 }
                 if !self.every_ray {
                     keys[0] = outside(-1.0, y as f64);
                     keys[w + 1] = outside(w as f64, y as f64);
                 }
-            });
+                traced
+            })
+            .collect();
         let edges = if self.every_ray {
             (0..w * h).collect()
         } else {
@@ -278,51 +274,58 @@ impl RenderScene {
             }
             edge_pixels(&keys, w, h)
         };
-        let mut refined = vec![Sample::default(); edges.len()];
-        refined.par_iter_mut().zip(&edges).for_each(|(out, &i)| {
-            let (x, y) = (i % w, i / w);
-            let centre = if traced(x, y) { pixels[i] } else { ray(x, y) };
-            let at = (x as f64, y as f64);
-            *out = self.pixel(prep, base_from_camera, k, at, &offsets, &centre);
-        });
-        for (&i, sample) in edges.iter().zip(refined) {
+        // The sample of pixel `i`'s centre ray, when it was cast.
+        let centre = |i: usize| {
+            let row = &traced[i / w];
+            let found = row.binary_search_by_key(&(i % w), |&(x, _)| x);
+            found.ok().map(|j| &row[j].1)
+        };
+        let refined: Vec<Sample> = edges
+            .par_iter()
+            .map(|&i| {
+                let (x, y) = (i % w, i / w);
+                let centre = centre(i).copied().unwrap_or_else(|| ray(x, y));
+                let at = (x as f64, y as f64);
+                self.pixel(prep, base_from_camera, k, at, &offsets, &centre)
+            })
+            .collect();
+        for (&i, sample) in edges.iter().zip(&refined) {
             linear[3 * i..3 * i + 3].copy_from_slice(&sample.colour.map(|c| c as f32));
-            pixels[i] = sample;
+        }
+        // Only a ray that hits a tube gives a pixel to its masks: they are painted from the
+        // pixels with a centre ray, then the edge pixels' votes replace what those said.
+        let tubes = self.tubes.len();
+        let masks = || -> Vec<Vec<u8>> { (0..tubes).map(|_| vec![0; w * h]).collect() };
+        let (mut body, mut opening, mut opening_pixels) = (masks(), masks(), vec![0; tubes]);
+        let mut paint = |i: usize, s: &Sample, on: bool| {
+            let value = if on { 255 } else { 0 };
+            if let Some(t) = s.body {
+                body[t as usize][i] = value;
+            }
+            if let Some(t) = s.opening {
+                opening[t as usize][i] = value;
+                let count: &mut usize = &mut opening_pixels[t as usize];
+                *count = if on { *count + 1 } else { *count - 1 };
+            }
+        };
+        for (y, row) in traced.iter().enumerate() {
+            for (x, s) in row {
+                paint(y * w + x, s, true);
+            }
+        }
+        for (&i, s) in edges.iter().zip(&refined) {
+            if let Some(before) = centre(i) {
+                paint(i, before, false);
+            }
+            paint(i, s, true);
         }
         let (w, h) = (k.width, k.height);
-        let radiance = Radiance::from_raw(w, h, linear).expect("three channels per pixel");
-        // A tube's masks are empty outside the image rectangle its bounding sphere projects to.
-        let mask = |tube: usize, pick: fn(&Sample) -> Option<u32>| {
-            let [u0, v0, u1, v1] = prep.rects[tube];
-            let span = |lo: f64, hi: f64, n: u32| {
-                let n = f64::from(n);
-                (lo.clamp(0.0, n).floor() as usize)..((hi + 1.0).clamp(0.0, n).ceil() as usize)
-            };
-            let mut raw = vec![0u8; pixels.len()];
-            for y in span(v0, v1, h) {
-                for x in span(u0, u1, w) {
-                    let i = y * w as usize + x;
-                    if pick(&pixels[i]) == Some(tube as u32) {
-                        raw[i] = 255;
-                    }
-                }
-            }
-            GrayImage::from_raw(w, h, raw).expect("one channel per pixel")
-        };
-        let (body, opening) = rayon::join(
-            || {
-                (0..self.tubes.len())
-                    .into_par_iter()
-                    .map(|t| mask(t, |p| p.body))
-                    .collect()
-            },
-            || {
-                (0..self.tubes.len())
-                    .into_par_iter()
-                    .map(|t| mask(t, |p| p.opening))
-                    .collect()
-            },
-        );
-        (radiance, body, opening)
+        let image = |raw: Vec<u8>| GrayImage::from_raw(w, h, raw).expect("one channel per pixel");
+        Cast {
+            radiance: Radiance::from_raw(w, h, linear).expect("three channels per pixel"),
+            body: body.into_iter().map(image).collect(),
+            opening: opening.into_iter().map(image).collect(),
+            opening_pixels,
+        }
     }
 }

@@ -506,23 +506,31 @@ impl RenderScene {
 
     /// Renders the view of a camera at `base_from_camera`. Pixel `(x, y)` is centred on image
     /// position `(x, y)` (OpenCV's convention) and integrates `k.sensor.supersampling`² rays
-    /// where it matters (see `cast`), so edges are anti-aliased as a real sensor's are; a mask takes a pixel when at least
-    /// half its rays agree. The image is then exposed as `k.sensor` and `k.response` say.
+    /// where it matters (see `cast`), so edges are anti-aliased as a real sensor's are; a mask
+    /// takes a pixel when at least half its rays agree. The image is then exposed as
+    /// `k.sensor` and `k.response` say.
+    ///
+    /// It runs on rayon's pool (`rayon::scope` moves a caller from outside onto a worker), so
+    /// its few sequential steps do not share the cores with the pool's idle workers.
     pub fn render(&self, base_from_camera: &Iso, k: &Intrinsics) -> Rendered {
+        rayon::scope(|_| self.render_on_pool(base_from_camera, k))
+    }
+
+    fn render_on_pool(&self, base_from_camera: &Iso, k: &Intrinsics) -> Rendered {
         let prep = Prepared::new(self, base_from_camera, k);
         let values = 3 * k.width as usize * k.height as usize;
         // The noise is one sequential stream: drawn while the rays are cast.
-        let (noise, (radiance, body, opening)) = rayon::join(
+        let (noise, cast) = rayon::join(
             || sensor_noise(self.seed, values),
             || self.cast(&prep, base_from_camera, k),
         );
-        let rgb = expose(radiance, &k.sensor, k.response, &noise);
+        let rgb = expose(cast.radiance, &k.sensor, k.response, &noise);
         let camera_from_base = base_from_camera.inverse();
         let truth = self
             .tubes
             .iter()
-            .zip(&opening)
-            .map(|(t, mask)| {
+            .zip(cast.opening_pixels)
+            .map(|(t, opening_pixels)| {
                 let o = camera_from_base
                     .transform_point(&Point3::from(t.base_from_tube.translation.vector))
                     .coords;
@@ -531,14 +539,14 @@ impl RenderScene {
                     id: t.id.clone(),
                     opening_camera_m: o.into(),
                     axis_camera: a.into(),
-                    opening_pixels: mask.as_raw().iter().filter(|&&v| v > 0).count(),
+                    opening_pixels,
                 }
             })
             .collect();
         Rendered {
             rgb,
-            body,
-            opening,
+            body: cast.body,
+            opening: cast.opening,
             truth,
         }
     }
