@@ -77,21 +77,29 @@ fn quantize(x: f64) -> u8 {
 /// changes only for values that close to a half grey level.
 const SRGB_TABLE: usize = 1 << 16;
 
+/// The sRGB curve at `SRGB_TABLE + 1` evenly spaced intensities (an array, so that a lookup
+/// needs no bounds check).
+type Table = [f64; SRGB_TABLE + 1];
+
 /// The response curve on the 0–255 scale: sRGB from a table (the default response, and a
 /// `powf` per channel value is a third of an image's exposure), the others exact.
 enum Curve {
-    Table(&'static [f64]),
+    Table(&'static Table),
     Exact(Response),
 }
 
 impl Curve {
     fn of(response: Response) -> Self {
-        static SRGB: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+        static SRGB: std::sync::OnceLock<Box<Table>> = std::sync::OnceLock::new();
         match response {
             Response::Srgb => Self::Table(SRGB.get_or_init(|| {
-                (0..=SRGB_TABLE)
+                let table: Vec<f64> = (0..=SRGB_TABLE)
                     .map(|i| 255.0 * Response::Srgb.encode(i as f64 / SRGB_TABLE as f64))
-                    .collect()
+                    .collect();
+                table
+                    .into_boxed_slice()
+                    .try_into()
+                    .expect("an entry per step")
             })),
             other => Self::Exact(other),
         }
@@ -107,7 +115,7 @@ impl Curve {
 }
 
 /// 255 × the encoded grey level of linear intensity `l`, interpolated in `table`.
-fn lookup(table: &[f64], l: f64) -> f64 {
+fn lookup(table: &Table, l: f64) -> f64 {
     let at = l.clamp(0.0, 1.0) * SRGB_TABLE as f64;
     let i = (at as usize).min(SRGB_TABLE - 1);
     let f = at - i as f64;

@@ -73,33 +73,26 @@ fn key(s: &Sample) -> u64 {
     s.surface | if s.fine { FINE } else { 0 }
 }
 
-/// The pixels (row-major indices) whose centre ray or a neighbour's sees another surface, or
+/// Per row, the pixels (columns) whose centre ray or a neighbour's sees another surface, or
 /// whose centre ray sees detail finer than a pixel. `keys` are the centre rays' [`key`]s of
 /// the image framed by one pixel on every side.
-fn edge_pixels(keys: &[u64], w: usize, h: usize) -> Vec<usize> {
+fn edge_pixels(keys: &[u64], w: usize, h: usize) -> Vec<Vec<usize>> {
     let stride = w + 2;
     (0..h)
         .into_par_iter()
-        .flat_map_iter(|y| {
+        .map(|y| {
+            let [up, here, down] = [y, y + 1, y + 2].map(|j| &keys[j * stride..][..stride]);
             (0..w)
-                .filter(move |&x| {
-                    let i = (y + 1) * stride + x + 1;
-                    let here = keys[i];
-                    here & FINE != 0
-                        || [
-                            i - stride - 1,
-                            i - stride,
-                            i - stride + 1,
-                            i - 1,
-                            i + 1,
-                            i + stride - 1,
-                            i + stride,
-                            i + stride + 1,
-                        ]
-                        .iter()
-                        .any(|&n| (keys[n] ^ here) & !FINE != 0)
+                .filter(|&x| {
+                    let centre = here[x + 1];
+                    let other = |n: u64| (n ^ centre) & !FINE;
+                    // Every neighbour at once, without a branch per neighbour.
+                    let around = other(up[x]) | other(up[x + 1]) | other(up[x + 2]);
+                    let beside = other(here[x]) | other(here[x + 2]);
+                    let below = other(down[x]) | other(down[x + 1]) | other(down[x + 2]);
+                    centre & FINE != 0 || (around | beside | below) != 0
                 })
-                .map(move |x| y * w + x)
+                .collect()
         })
         .collect()
 }
@@ -264,7 +257,7 @@ impl RenderScene {
             })
             .collect();
         let edges = if self.every_ray {
-            (0..w * h).collect()
+            vec![(0..w).collect(); h]
         } else {
             for (frame, y) in [(top, -1.0), (bottom, h as f64)] {
                 frame
@@ -274,50 +267,63 @@ impl RenderScene {
             }
             edge_pixels(&keys, w, h)
         };
-        // The sample of pixel `i`'s centre ray, when it was cast.
-        let centre = |i: usize| {
-            let row = &traced[i / w];
-            let found = row.binary_search_by_key(&(i % w), |&(x, _)| x);
-            found.ok().map(|j| &row[j].1)
-        };
-        let refined: Vec<Sample> = edges
+        // Each row's edge pixels, with the samples of the row's centre rays where they were cast
+        // (both by column).
+        let refined: Vec<Vec<Sample>> = edges
             .par_iter()
-            .map(|&i| {
-                let (x, y) = (i % w, i / w);
-                let centre = centre(i).copied().unwrap_or_else(|| ray(x, y));
-                let at = (x as f64, y as f64);
-                self.pixel(prep, base_from_camera, k, at, &offsets, &centre)
+            .zip(&traced)
+            .enumerate()
+            .map(|(y, (xs, traced))| {
+                let mut traced = traced.iter().peekable();
+                let mut centre = |x: usize| {
+                    while traced.next_if(|&&(at, _)| at < x).is_some() {}
+                    match traced.peek() {
+                        Some(&&(at, s)) if at == x => s,
+                        _ => ray(x, y),
+                    }
+                };
+                xs.iter()
+                    .map(|&x| {
+                        let centre = centre(x);
+                        let at = (x as f64, y as f64);
+                        self.pixel(prep, base_from_camera, k, at, &offsets, &centre)
+                    })
+                    .collect()
             })
             .collect();
-        for (&i, sample) in edges.iter().zip(&refined) {
-            linear[3 * i..3 * i + 3].copy_from_slice(&sample.colour.map(|c| c as f32));
-        }
-        // Only a ray that hits a tube gives a pixel to its masks: they are painted from the
-        // pixels with a centre ray, then the edge pixels' votes replace what those said.
+        linear
+            .par_chunks_mut(3 * w)
+            .zip(edges.par_iter().zip(&refined))
+            .for_each(|(row, (xs, refined))| {
+                for (&x, sample) in xs.iter().zip(refined) {
+                    row[3 * x..3 * x + 3].copy_from_slice(&sample.colour.map(|c| c as f32));
+                }
+            });
+        // Only a ray that hits a tube gives a pixel to its masks: an edge pixel's is its rays'
+        // vote, another's its centre ray's.
         let tubes = self.tubes.len();
         let masks = || -> Vec<Vec<u8>> { (0..tubes).map(|_| vec![0; w * h]).collect() };
         let (mut body, mut opening, mut opening_pixels) = (masks(), masks(), vec![0; tubes]);
-        let mut paint = |i: usize, s: &Sample, on: bool| {
-            let value = if on { 255 } else { 0 };
+        let mut paint = |i: usize, s: &Sample| {
             if let Some(t) = s.body {
-                body[t as usize][i] = value;
+                body[t as usize][i] = 255;
             }
             if let Some(t) = s.opening {
-                opening[t as usize][i] = value;
-                let count: &mut usize = &mut opening_pixels[t as usize];
-                *count = if on { *count + 1 } else { *count - 1 };
+                opening[t as usize][i] = 255;
+                opening_pixels[t as usize] += 1;
             }
         };
-        for (y, row) in traced.iter().enumerate() {
-            for (x, s) in row {
-                paint(y * w + x, s, true);
+        for (y, ((traced, xs), refined)) in traced.iter().zip(&edges).zip(&refined).enumerate() {
+            let mut edge = xs.iter().peekable();
+            for (x, s) in traced {
+                while edge.next_if(|&&e| e < *x).is_some() {}
+                if edge.peek() != Some(&x) {
+                    paint(y * w + x, s);
+                }
             }
-        }
-        for (&i, s) in edges.iter().zip(&refined) {
-            if let Some(before) = centre(i) {
-                paint(i, before, false);
+            for (&x, s) in xs.iter().zip(refined) {
+                paint(y * w + x, s);
             }
-            paint(i, s, true);
         }
         let (w, h) = (k.width, k.height);
         let image = |raw: Vec<u8>| GrayImage::from_raw(w, h, raw).expect("one channel per pixel");
