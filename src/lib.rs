@@ -63,6 +63,7 @@ pub mod refine;
 pub mod report;
 pub mod robot;
 pub mod search;
+pub mod segment;
 pub mod settings;
 pub mod sim;
 pub mod verify;

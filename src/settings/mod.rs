@@ -14,6 +14,7 @@ mod planner;
 mod problem;
 mod refine;
 mod search;
+mod segmenter;
 mod visibility;
 mod weights;
 
@@ -26,5 +27,6 @@ pub use planner::PlannerSettings;
 pub use problem::{Problem, ProblemKind, Problems};
 pub use refine::{RefineMode, RefineSettings};
 pub use search::SearchSettings;
+pub use segmenter::{ModelSettings, OutputLayout, SegmenterSettings};
 pub use visibility::VisibilityModel;
 pub use weights::{HardWeights, QualityWeights, Weights};

@@ -9,11 +9,12 @@ use std::path::{Path, PathBuf};
 use super::common::at;
 
 /// The pipeline order of the top-level modules: each may import only those before it.
-const ORDER: [&str; 22] = [
+const ORDER: [&str; 23] = [
     "settings",
     "robot",
     "dsl",
     "platform",
+    "segment",
     "observe",
     "collision",
     "mission",

@@ -18,6 +18,7 @@ mod recapture;
 mod render;
 mod replies;
 mod router;
+mod segment;
 mod solver;
 mod specs;
 mod tls;

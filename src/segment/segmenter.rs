@@ -1,0 +1,69 @@
+//! The two stages together: body instances on the whole image, then each one's opening on
+//! its region of interest (§III-C: the cylinder body is localized first, then the opening is
+//! segmented inside that region).
+
+use std::path::Path;
+
+use image::{GrayImage, RgbImage, imageops};
+
+use super::error::SegmentError;
+use super::instances::{Roi, instances};
+use super::model::Model;
+use crate::settings::SegmenterSettings;
+
+/// One pipe the segmenter found.
+pub struct Segmented {
+    /// Its body mask (the opening included), full image.
+    pub body: GrayImage,
+    /// Its opening mask, full image (empty outside the region of interest).
+    pub opening: GrayImage,
+    /// The region of interest the opening model saw.
+    pub roi: Roi,
+    /// The body's area, px.
+    pub area_px: u32,
+}
+
+/// The body and opening models, loaded and checked.
+pub struct Segmenter {
+    body: Model,
+    opening: Model,
+    min_area_px: u32,
+    roi_margin: f64,
+}
+
+impl Segmenter {
+    /// Loads both models (paths relative to `base`) and checks them against `settings`.
+    pub fn load(settings: &SegmenterSettings, base: &Path) -> Result<Self, SegmentError> {
+        Ok(Self {
+            body: Model::load(&settings.body, base)?,
+            opening: Model::load(&settings.opening, base)?,
+            min_area_px: settings.min_area_px,
+            roi_margin: settings.roi_margin,
+        })
+    }
+
+    /// Every pipe in `image`, in the raster order of its body's first pixel.
+    pub fn segment(&self, image: &RgbImage) -> Result<Vec<Segmented>, SegmentError> {
+        let (w, h) = image.dimensions();
+        let threshold = self.body.settings().threshold;
+        let body = self.body.probability(image)?.mask(w, h, threshold);
+        instances(&body, self.min_area_px)
+            .into_iter()
+            .map(|instance| {
+                let roi = instance.bounds.enlarged(self.roi_margin, w, h);
+                let region = imageops::crop_imm(image, roi.x, roi.y, roi.width, roi.height);
+                let threshold = self.opening.settings().threshold;
+                let local = (self.opening.probability(&region.to_image())?)
+                    .mask(roi.width, roi.height, threshold);
+                let mut opening = GrayImage::new(w, h);
+                imageops::replace(&mut opening, &local, roi.x.into(), roi.y.into());
+                Ok(Segmented {
+                    body: instance.mask,
+                    opening,
+                    roi,
+                    area_px: instance.area_px,
+                })
+            })
+            .collect()
+    }
+}
