@@ -5,7 +5,9 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use super::MessageFormat;
-use super::{agent, agents, bench_fleet, bench_perception, bench_reading, driver, perceive, read};
+use super::{
+    agent, agents, bench_fleet, bench_perception, bench_reading, driver, perceive, read, render,
+};
 
 /// cylrun: inspect the bottom of cylindrical cavities with an eye-in-hand camera.
 ///
@@ -98,20 +100,9 @@ pub enum Command {
     BenchReading(bench_reading::BenchReadingArgs),
     /// Measure dispatch through one router: N simulated agents, M runners, plans per second.
     BenchFleet(bench_fleet::BenchFleetArgs),
-    /// Render the simulated camera's view of a target at a posture (image, masks, truth).
-    Render {
-        /// The mission.
-        spec: PathBuf,
-        /// The target.
-        #[arg(long)]
-        target: String,
-        /// The posture to look from.
-        #[arg(long)]
-        posture: String,
-        /// Output folder.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    /// Render the simulated camera's view of a target at a posture (image, masks, truth), or
+    /// a labelled training set for the segmenter (`--dataset N`).
+    Render(render::RenderArgs),
     /// Estimate an opening's centre and axis from an image and its body and rim masks.
     Perceive(perceive::PerceiveArgs),
     /// Perceive an opening in one image, rectify its bottom and read the Landolt C's there.

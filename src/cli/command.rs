@@ -62,15 +62,7 @@ fn command(cli: Cli) -> Result<Exit, Failure> {
         (Some(Command::Read(args)), _) => read::run(&args),
         (Some(Command::BenchPerception(args)), _) => bench_perception::run(&args),
         (Some(Command::BenchReading(args)), _) => bench_reading::run(&args),
-        (
-            Some(Command::Render {
-                spec,
-                target,
-                posture,
-                out,
-            }),
-            _,
-        ) => render::run(&spec, &target, &posture, &out),
+        (Some(Command::Render(args)), _) => render::run(&args),
         (
             Some(Command::Bench {
                 spec,
