@@ -26,6 +26,9 @@ pub enum BenchError {
     /// The robot's self-collision matrix cannot be read.
     #[error(transparent)]
     Robot(#[from] MatrixError),
+    /// The segmenter failed on a view.
+    #[error(transparent)]
+    Segment(#[from] crate::segment::SegmentError),
     /// The worker threads cannot start.
     #[error("cannot start {jobs} worker threads: {reason}")]
     Threads {

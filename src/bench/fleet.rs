@@ -133,6 +133,7 @@ fn start_agent(
         rng_seed: i as u64,
         realtime_factor: 0.0,
         mask_faults: None,
+        masks: crate::settings::MaskSource::Rendered,
     };
     let arm = SimulatedArm::new(info, start.to_vec(), model);
     let session = open(&Endpoints {

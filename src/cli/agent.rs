@@ -116,6 +116,7 @@ pub fn run(args: &AgentArgs) -> Result<Exit, Failure> {
         rng_seed: args.seed,
         realtime_factor: args.realtime,
         mask_faults: None,
+        masks: crate::settings::MaskSource::Rendered,
     };
     let mut camera = None;
     if let Some(spec) = &args.camera_scene {

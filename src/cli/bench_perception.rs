@@ -9,10 +9,11 @@ use clap::Args;
 use super::{Exit, Failure};
 use crate::bench::perception::{
     Degradation, PerceptionRun, camera_line, headline, markdown, reliability, rows,
-    run_perception_bench, tails,
+    run_perception_bench, segmentation_markdown, tails,
 };
 use crate::report::write_atomic;
 use crate::robot::Intrinsics;
+use crate::segment::Segmenter;
 
 /// Arguments of `cylrun bench-perception`.
 #[derive(Debug, Args)]
@@ -46,6 +47,13 @@ pub struct BenchPerceptionArgs {
     /// otherwise, the threshold below which a mission does not act on an estimate.
     #[arg(long)]
     pub confidence_min: Option<f64>,
+    /// Where the masks come from: `rendered` (the renderer's, then degraded) or `segmenter`
+    /// (the learned segmenter's on the rendered image; only `clean` unless --degradation says).
+    #[arg(long, default_value = "rendered", value_parser = ["rendered", "segmenter"])]
+    pub masks: String,
+    /// With `--masks segmenter`: the segmenter's settings.
+    #[arg(long, default_value = "models/segmenter.json")]
+    pub segmenter: PathBuf,
 }
 
 fn degradations(names: &[String]) -> Result<Vec<Degradation>, Failure> {
@@ -90,19 +98,30 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
         )));
     }
     let k = camera(args.camera.as_deref())?;
-    let degradations = degradations(&args.degradation)?;
+    let segmenter = (args.masks == "segmenter")
+        .then(|| Segmenter::open(&args.segmenter))
+        .transpose()
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    let mut degradations = degradations(&args.degradation)?;
+    if segmenter.is_some() && degradations.is_empty() {
+        degradations.push(Degradation::Clean);
+    }
     let run = PerceptionRun {
         n: args.n,
         seed: args.seed,
         camera: &k,
         degradations: &degradations,
         confidence_min,
+        segmenter: segmenter.as_ref(),
     };
     let counter = super::progress::Counter::new(args.n as u64, "views");
     let tick = || counter.tick();
     let bench = run_perception_bench(&run, jobs, &settings, &tick)?;
     counter.finish();
-    let text = markdown(&bench.records, &run);
+    let mut text = markdown(&bench.records, &run);
+    if segmenter.is_some() {
+        text += &segmentation_markdown(&bench.segmentation, &args.segmenter.display().to_string());
+    }
     print!("{text}");
     let (by_tilt, by_degradation) = rows(&bench.records);
     let json = serde_json::json!({
@@ -119,6 +138,8 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
         "by_degradation": by_degradation,
         "tails": tails(&bench.records, confidence_min),
         "reliability": reliability(&bench.records),
+        "masks": args.masks,
+        "segmentation": bench.segmentation,
         "view_list": bench.views,
         "records": bench.records,
     });

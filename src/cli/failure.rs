@@ -71,7 +71,7 @@ impl Failure {
                 BenchError::ReadTargets { .. }
                 | BenchError::BadTargets { .. }
                 | BenchError::Robot(_) => Exit::InvalidInput,
-                BenchError::Threads { .. } => Exit::Internal,
+                BenchError::Threads { .. } | BenchError::Segment(_) => Exit::Internal,
             },
             Self::Connect(_) | Self::Transport(_) | Self::Piper(_) => Exit::Dispatch,
             Self::Run(_) | Self::Write { .. } => Exit::Internal,

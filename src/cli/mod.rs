@@ -18,6 +18,7 @@ mod read;
 mod render;
 mod run;
 mod schema;
+mod segmented;
 mod self_collision;
 mod solve;
 mod validate;

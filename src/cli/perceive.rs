@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::segmented::{Unmasked, segmented_inputs};
 use super::{Exit, Failure};
 use crate::dsl::Length;
 use crate::perceive::{
@@ -17,12 +18,23 @@ pub struct PerceiveArgs {
     /// The colour image (PNG).
     #[arg(long)]
     pub image: PathBuf,
-    /// The cylinder body mask (PNG, nonzero inside).
-    #[arg(long)]
-    pub body_mask: PathBuf,
+    /// The cylinder body mask (PNG, nonzero inside); without masks the segmenter finds them.
+    #[arg(long, requires = "rim_mask")]
+    pub body_mask: Option<PathBuf>,
     /// The opening (rim) mask (PNG, nonzero inside).
-    #[arg(long)]
-    pub rim_mask: PathBuf,
+    #[arg(long, requires = "body_mask")]
+    pub rim_mask: Option<PathBuf>,
+    /// Without masks: the segmenter's settings (README, "Segmentation from the RGB image").
+    #[arg(
+        long,
+        default_value = "models/segmenter.json",
+        conflicts_with = "body_mask"
+    )]
+    pub segmenter: PathBuf,
+    /// Without masks: which of the segmented pipes to perceive, 1-based in the order the
+    /// segmenter lists them (default: the one with the largest opening).
+    #[arg(long, conflicts_with = "body_mask")]
+    pub pipe: Option<usize>,
     /// The camera intrinsics (JSON or YAML: width, height, fx, fy, cx, cy), e.g. the
     /// `camera.json` that `cylrun render` writes.
     #[arg(long)]
@@ -39,7 +51,8 @@ pub struct PerceiveArgs {
     /// Print the estimate as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Write overlays (band.png, estimate.png) to this folder.
+    /// Write overlays (band.png, estimate.png) to this folder, and the segmenter's masks of
+    /// every pipe (segment/body_N.png, segment/opening_N.png, segment/pipes.json).
     #[arg(long)]
     pub debug: Option<PathBuf>,
 }
@@ -181,8 +194,17 @@ pub fn run(args: &PerceiveArgs) -> Result<Exit, Failure> {
         Ok((k, s))
     };
     let (k, s) = setup()?;
-    let inputs = Inputs::read(&args.image, &args.body_mask, &args.rim_mask)
-        .map_err(|e| Failure::Input(e.to_string()))?;
+    let inputs = match (&args.body_mask, &args.rim_mask) {
+        (Some(body), Some(rim)) => {
+            Inputs::read(&args.image, body, rim).map_err(|e| Failure::Input(e.to_string()))?
+        }
+        _ => segmented_inputs(&Unmasked {
+            image: &args.image,
+            segmenter: &args.segmenter,
+            pipe: args.pipe,
+            debug: args.debug.as_deref(),
+        })?,
+    };
     if inputs.rgb.dimensions() != (k.width, k.height) {
         return Err(Failure::Input(format!(
             "the image is {}×{} but the camera `{}` is {}×{}",

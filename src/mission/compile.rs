@@ -234,6 +234,7 @@ fn compile_leg(
         execution: settings.execution.per_joint(dof),
         dispatch: settings.dispatch,
         perception: settings.perception,
+        segmenter: settings.segmenter,
         bench: settings.bench,
     })
 }

@@ -2,6 +2,7 @@
 //! stage's `validate()`, each problem an error at its YAML node.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use super::checks::Checker;
 use super::robot::relative_to;
@@ -9,8 +10,9 @@ use crate::dsl::{
     BenchSpec, DispatchSpec, ErrorKind, ExecutionSpec, MissionSpec, PlannerSpec, RefineSpec,
     SolverSpec,
 };
+use crate::segment::{SegmentError, Segmenter};
 use crate::settings::{
-    BenchCavity, BenchSettings, DispatchSettings, ExecutionSettings, MaskFaults,
+    BenchCavity, BenchSettings, DispatchSettings, ExecutionSettings, MaskFaults, MaskSource,
     PerceptionSettings, PlannerSettings, RefineSettings, SearchSettings, Weights,
 };
 
@@ -33,6 +35,8 @@ pub struct StageSettings {
     pub perception: PerceptionSettings,
     /// The benchmark, when the spec has a `bench:` section.
     pub bench: Option<BenchSettings>,
+    /// The learned segmenter, loaded, when `perception.segmenter` names one.
+    pub segmenter: Option<Arc<Segmenter>>,
 }
 
 /// Compiles the settings sections of `spec` (loaded from `path`) and checks them all; each
@@ -45,8 +49,9 @@ pub fn compile_settings(check: &mut Checker<'_>, spec: &MissionSpec, path: &Path
         planner: planner(&spec.planner),
         execution: execution(&spec.execution),
         dispatch: dispatch(&spec.dispatch, path),
-        perception: spec.perception.clone(),
+        perception: perception(&spec.perception, path),
         bench: spec.bench.as_ref().map(bench),
+        segmenter: None,
     };
     let mut solver = settings.search.validate();
     solver.nested("weights", settings.weights.validate());
@@ -59,7 +64,10 @@ pub fn compile_settings(check: &mut Checker<'_>, spec: &MissionSpec, path: &Path
         check.problems("/bench", b.validate());
     }
     check.problems("/dispatch", settings.dispatch.validate());
-    settings
+    StageSettings {
+        segmenter: segmenter(check, &settings),
+        ..settings
+    }
 }
 
 fn search(s: &SolverSpec) -> SearchSettings {
@@ -115,6 +123,54 @@ fn execution(e: &ExecutionSpec) -> ExecutionSettings {
             captures: f.captures,
             seed: f.seed,
         }),
+        masks: e.masks,
+    }
+}
+
+/// The perception section with the segmenter's model paths resolved against the spec's
+/// folder.
+fn perception(p: &PerceptionSettings, path: &Path) -> PerceptionSettings {
+    let mut p = p.clone();
+    if let Some(s) = &mut p.segmenter {
+        for model in [&mut s.body, &mut s.opening] {
+            model.path = relative_to(path, &model.path);
+        }
+    }
+    p
+}
+
+/// The segmenter of `settings`, loaded and checked against its models; `None` without one
+/// (and an error when the simulated camera's masks need one).
+fn segmenter(check: &mut Checker<'_>, settings: &StageSettings) -> Option<Arc<Segmenter>> {
+    let Some(s) = &settings.perception.segmenter else {
+        if settings.execution.masks == MaskSource::Segmenter {
+            check.error(
+                ErrorKind::UnknownName,
+                "/execution/masks",
+                "`masks: segmenter` but the spec has no `perception.segmenter`",
+                "a `perception.segmenter` with the body and opening models",
+            );
+        }
+        return None;
+    };
+    if !s.validate().into_vec().is_empty() {
+        return None; // reported at its fields
+    }
+    match Segmenter::load(s, Path::new("")) {
+        Ok(loaded) => Some(Arc::new(loaded)),
+        Err(e) => {
+            let kind = match e {
+                SegmentError::Load { .. } => ErrorKind::MissingFile,
+                _ => ErrorKind::OutOfRange,
+            };
+            check.error(
+                kind,
+                "/perception/segmenter",
+                e.to_string(),
+                "ONNX models whose shapes match the settings",
+            );
+            None
+        }
     }
 }
 

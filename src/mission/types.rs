@@ -74,6 +74,8 @@ pub struct Mission {
     pub dispatch: DispatchSettings,
     /// Perception settings.
     pub perception: PerceptionSettings,
+    /// The learned segmenter of `perception.segmenter`, loaded and checked.
+    pub segmenter: Option<std::sync::Arc<crate::segment::Segmenter>>,
     /// Benchmark settings, when the spec has them.
     pub bench: Option<BenchSettings>,
 }

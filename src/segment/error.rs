@@ -25,6 +25,14 @@ pub enum SegmentError {
         /// The shape the settings imply.
         settings: String,
     },
+    /// The segmenter's settings file is missing, malformed or names settings that cannot work.
+    #[error("{path}: {reason}")]
+    Settings {
+        /// The settings file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// The model failed on an image.
     #[error("{path}: the model failed on an image: {reason}")]
     Run {

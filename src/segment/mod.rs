@@ -12,4 +12,4 @@ mod segmenter;
 pub use error::SegmentError;
 pub use instances::Roi;
 pub use model::Model;
-pub use segmenter::{Segmented, Segmenter};
+pub use segmenter::{Segmented, Segmenter, best_overlap, mask_iou};

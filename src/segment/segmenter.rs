@@ -24,6 +24,7 @@ pub struct Segmented {
 }
 
 /// The body and opening models, loaded and checked.
+#[derive(Debug)]
 pub struct Segmenter {
     body: Model,
     opening: Model,
@@ -40,6 +41,26 @@ impl Segmenter {
             min_area_px: settings.min_area_px,
             roi_margin: settings.roi_margin,
         })
+    }
+
+    /// Loads the segmenter a settings file describes (YAML or JSON, e.g. the shipped
+    /// `models/segmenter.json`; model paths relative to the file), checked.
+    pub fn open(file: &Path) -> Result<Self, SegmentError> {
+        let failed = |reason: String| SegmentError::Settings {
+            path: file.to_owned(),
+            reason,
+        };
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| failed(format!("cannot read the segmenter settings: {e}")))?;
+        let settings: SegmenterSettings = serde_saphyr::from_str(&text)
+            .map_err(|e| failed(format!("invalid segmenter settings: {e}")))?;
+        let problems: Vec<String> = (settings.validate().into_vec().into_iter())
+            .map(|p| format!("{}: {}", p.field, p.message))
+            .collect();
+        if !problems.is_empty() {
+            return Err(failed(problems.join("; ")));
+        }
+        Self::load(&settings, file.parent().unwrap_or(Path::new(".")))
     }
 
     /// Every pipe in `image`, in the raster order of its body's first pixel.
@@ -66,4 +87,32 @@ impl Segmenter {
             })
             .collect()
     }
+}
+
+/// The IoU of two masks (nonzero inside); 1 when both are empty.
+pub fn mask_iou(a: &GrayImage, b: &GrayImage) -> f64 {
+    let (mut both, mut either) = (0u64, 0u64);
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        let (p, q) = (p[0] > 0, q[0] > 0);
+        both += u64::from(p && q);
+        either += u64::from(p || q);
+    }
+    if either == 0 {
+        1.0
+    } else {
+        both as f64 / either as f64
+    }
+}
+
+/// The pipe whose opening overlaps `opening` most (a known opening: the renderer's, in a
+/// simulation or a benchmark), with that IoU; `None` when none overlaps it.
+pub fn best_overlap<'a>(
+    pipes: &'a [Segmented],
+    opening: &GrayImage,
+) -> Option<(&'a Segmented, f64)> {
+    pipes
+        .iter()
+        .map(|p| (p, mask_iou(&p.opening, opening)))
+        .filter(|(_, iou)| *iou > 0.0)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
 }

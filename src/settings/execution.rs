@@ -1,5 +1,8 @@
 //! Settings of the simulated platform: its tracking error model and its segmenter's faults.
 
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
 use super::problem::Problems;
 
 /// Tracking error model: measured = commanded + bias + N(0, σ²), per joint.
@@ -15,6 +18,27 @@ pub struct ExecutionSettings {
     pub realtime_factor: f64,
     /// Faults of a real segmenter in the simulated camera's masks, when asked for.
     pub mask_faults: Option<MaskFaults>,
+    /// Where the simulated camera's masks come from.
+    pub masks: MaskSource,
+}
+
+/// Where the simulated camera's masks come from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum MaskSource {
+    /// The renderer's: exact, every target's own.
+    #[default]
+    Rendered,
+    /// The learned segmenter's (`perception.segmenter`) on the rendered image; each pipe it
+    /// finds is given to the target whose rendered opening it overlaps most.
+    Segmenter,
+}
+
+impl MaskSource {
+    /// Whether the masks are the renderer's (the default, left out of reports).
+    pub fn is_rendered(&self) -> bool {
+        *self == Self::Rendered
+    }
 }
 
 /// A learned segmenter's faults, all at once (bench-perception's `combined` set: masks eroded
@@ -39,6 +63,7 @@ impl Default for ExecutionSettings {
             rng_seed: 1,
             realtime_factor: 0.0,
             mask_faults: None,
+            masks: MaskSource::Rendered,
         }
     }
 }

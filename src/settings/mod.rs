@@ -21,7 +21,7 @@ mod weights;
 pub use bench::{BenchCavity, BenchSettings};
 pub use direction::Direction;
 pub use dispatch::{DispatchMode, DispatchSettings};
-pub use execution::{ExecutionSettings, MaskFaults};
+pub use execution::{ExecutionSettings, MaskFaults, MaskSource};
 pub use perception::{PerceptionSettings, PoseModel};
 pub use planner::PlannerSettings;
 pub use problem::{Problem, ProblemKind, Problems};

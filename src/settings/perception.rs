@@ -99,6 +99,11 @@ pub struct PerceptionSettings {
     pub bottom_max_chamfer_px: f64,
     /// Smallest fraction of the bottom circle the rim must leave visible.
     pub bottom_min_visible: f64,
+    /// The learned segmenter that turns an image into masks (README, "Segmentation from the
+    /// RGB image"); model paths relative to the spec. Used when the simulated camera's
+    /// `execution.masks` is `segmenter`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub segmenter: Option<super::SegmenterSettings>,
 }
 
 /// The model from the rim ellipse to the opening's pose.
@@ -218,6 +223,9 @@ impl PerceptionSettings {
             "near_frontal_ratio",
             "a ratio in (0, 1]",
         );
+        if let Some(segmenter) = &self.segmenter {
+            out.nested("segmenter", segmenter.validate());
+        }
         out
     }
 }
@@ -263,6 +271,7 @@ impl Default for PerceptionSettings {
             bottom_search_deg: 8.0,
             bottom_max_chamfer_px: 1.0,
             bottom_min_visible: 0.3,
+            segmenter: None,
         }
     }
 }

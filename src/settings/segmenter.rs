@@ -42,8 +42,9 @@ pub struct ModelSettings {
     /// The `.onnx` file (relative paths are relative to the spec's directory).
     pub path: PathBuf,
     /// The model's input, `[height, width]` px: the image or region is resized to it. The
-    /// input tensor is `[1, 3, height, width]`, RGB.
-    pub input: [u32; 2],
+    /// input tensor is `[1, 3, height, width]`, RGB. Default: the size the model declares.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input: Option<[u32; 2]>,
     /// Per-channel mean on the 0–1 scale: the model sees `(value / 255 − mean) / std`.
     #[serde(default = "default_mean")]
     pub mean: [f32; 3],
@@ -53,7 +54,9 @@ pub struct ModelSettings {
     /// A pixel belongs to the class when its probability is above this.
     #[serde(default = "default_threshold")]
     pub threshold: f32,
-    /// The layout of the model's output.
+    /// The layout of the model's output (default: the logits of two classes, background and
+    /// the wanted one, as `tools/train_segmenter.py` exports).
+    #[serde(default)]
     pub output: OutputLayout,
 }
 
@@ -84,6 +87,15 @@ pub enum OutputLayout {
     },
 }
 
+impl Default for OutputLayout {
+    fn default() -> Self {
+        Self::Logits {
+            classes: 2,
+            class: 1,
+        }
+    }
+}
+
 impl SegmenterSettings {
     /// Every setting that cannot work.
     pub fn validate(&self) -> Problems {
@@ -106,7 +118,7 @@ impl ModelSettings {
     /// Every setting that cannot work.
     pub fn validate(&self) -> Problems {
         let mut out = Problems::default();
-        for (i, side) in self.input.iter().enumerate() {
+        for (i, side) in self.input.iter().flatten().enumerate() {
             if *side == 0 {
                 out.push(
                     ProblemKind::NonPositive,

@@ -1,19 +1,23 @@
 //! The simulated arm: replays a trajectory and reports a measured state with tracking error.
 
+use std::sync::Arc;
 use std::time::Duration;
+
+use image::GrayImage;
 
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand_distr::{Distribution, StandardNormal};
 
 use super::faults::{Degradation, degrade};
-use super::render::RenderScene;
+use super::render::{RenderScene, Rendered};
 use crate::dispatch::{
     Capture, CaptureError, Driver, ExecutionResult, ExecutionStatus, JointState, PROTOCOL_VERSION,
     Plan, PlatformInfo, TrackingStats, now_unix_s,
 };
 use crate::perceive::Inputs;
 use crate::robot::{Chain, Intrinsics, Iso};
+use crate::segment::{Segmenter, best_overlap};
 use crate::settings::{ExecutionSettings, MaskFaults};
 
 /// The simulated arm's control period: cancel takes effect within one, s.
@@ -33,6 +37,9 @@ pub struct SimCamera {
     pub captures: u64,
     /// A segmenter's faults in chosen targets' masks of the first captures.
     pub faults: Option<MaskFaults>,
+    /// The learned segmenter whose masks replace the renderer's (`execution.masks:
+    /// segmenter`).
+    pub segmenter: Option<Arc<Segmenter>>,
 }
 
 impl SimCamera {
@@ -43,7 +50,10 @@ impl SimCamera {
         let index = self.captures;
         scene.seed = scene.seed.wrapping_add(index);
         self.captures += 1;
-        let r = scene.render(&pose, &self.intrinsics);
+        let mut r = scene.render(&pose, &self.intrinsics);
+        if let Some(segmenter) = &self.segmenter {
+            segmented_masks(segmenter, &mut r);
+        }
         let mut rgb = r.rgb;
         let faults = self.faults.as_ref().filter(|f| index < f.captures);
         let mut masks = Vec::with_capacity(scene.tubes.len());
@@ -69,6 +79,19 @@ impl SimCamera {
             joints: q.to_vec(),
             intrinsics: self.intrinsics,
         }
+    }
+}
+
+/// Replaces each tube's rendered masks by those of the pipe the segmenter found over its
+/// opening (the renderer's opening only names which pipe is which target); empty masks when
+/// it found none. A segmenter that fails on the image finds nothing.
+fn segmented_masks(segmenter: &Segmenter, r: &mut Rendered) {
+    let pipes = segmenter.segment(&r.rgb).unwrap_or_default();
+    let (w, h) = r.rgb.dimensions();
+    for (body, opening) in r.body.iter_mut().zip(&mut r.opening) {
+        let found = best_overlap(&pipes, opening).map(|(p, _)| p);
+        *body = found.map_or_else(|| GrayImage::new(w, h), |p| p.body.clone());
+        *opening = found.map_or_else(|| GrayImage::new(w, h), |p| p.opening.clone());
     }
 }
 

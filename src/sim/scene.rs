@@ -9,6 +9,7 @@ use crate::dispatch::PlatformInfo;
 use crate::mission::Mission;
 use crate::observe::chart_axes;
 use crate::platform::Geometry;
+use crate::settings::MaskSource;
 
 /// What the simulated camera of a mission sees. Obstacles other than boxes (the A2's legs)
 /// are not drawn: they stay below the camera's views.
@@ -83,6 +84,9 @@ impl SimCamera {
             intrinsics: mission.robot.intrinsics,
             captures: 0,
             faults: mission.execution.mask_faults.clone(),
+            segmenter: (mission.execution.masks == MaskSource::Segmenter)
+                .then(|| mission.segmenter.clone())
+                .flatten(),
         }
     }
 }

@@ -19,6 +19,7 @@ mod render;
 mod replies;
 mod router;
 mod segment;
+mod segmenter;
 mod solver;
 mod specs;
 mod tls;

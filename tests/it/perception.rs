@@ -138,6 +138,7 @@ fn the_perception_benchmark_gives_the_same_records_for_any_number_of_threads() {
             camera: &k,
             degradations: &[],
             confidence_min: 0.5,
+            segmenter: None,
         };
         let bench = run_perception_bench(&run, jobs, &PerceptionSettings::default(), &|| {})
             .expect("bench runs");

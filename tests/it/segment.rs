@@ -163,7 +163,7 @@ fn settings(dir: &Path, body_classes: &[([f32; 3], f32)]) -> SegmenterSettings {
     );
     let model = |path: PathBuf, input: [u32; 2], classes: usize| ModelSettings {
         path,
-        input,
+        input: Some(input),
         mean: [0.0; 3],
         std: [1.0; 3],
         threshold: 0.5,
@@ -238,10 +238,8 @@ fn one_class_logits_are_read_through_the_logistic_function() {
 fn a_model_whose_shapes_disagree_with_its_settings_is_an_error_naming_both() {
     let dir = scratch("segment-shapes");
     let mut wrong_input = settings(&dir, &[([0.0; 3], 0.0), RED_OVER_BLUE]);
-    wrong_input.opening.input = [48, 48];
-    let error = Segmenter::load(&wrong_input, Path::new("/"))
-        .err()
-        .expect("an error");
+    wrong_input.opening.input = Some([48, 48]);
+    let error = Segmenter::load(&wrong_input, Path::new("/")).expect_err("an error");
     assert!(
         matches!(error, SegmentError::Shape { what: "input", .. }),
         "{error}"
@@ -257,9 +255,7 @@ fn a_model_whose_shapes_disagree_with_its_settings_is_an_error_naming_both() {
         classes: 3,
         class: 1,
     };
-    let error = Segmenter::load(&wrong_classes, Path::new("/"))
-        .err()
-        .expect("an error");
+    let error = Segmenter::load(&wrong_classes, Path::new("/")).expect_err("an error");
     let message = error.to_string();
     assert!(
         matches!(error, SegmentError::Shape { what: "output", .. }),
@@ -276,9 +272,7 @@ fn a_missing_model_is_an_error_naming_its_path() {
     let dir = scratch("segment-missing");
     let mut missing = settings(&dir, &[([0.0; 3], 0.0), RED_OVER_BLUE]);
     missing.body.path = dir.join("no_such_model.onnx");
-    let error = Segmenter::load(&missing, Path::new("/"))
-        .err()
-        .expect("an error");
+    let error = Segmenter::load(&missing, Path::new("/")).expect_err("an error");
     assert!(matches!(error, SegmentError::Load { .. }));
     assert!(error.to_string().contains("no_such_model.onnx"), "{error}");
 }
@@ -293,7 +287,7 @@ fn settings_that_cannot_work_are_problems_at_their_fields() {
     };
     bad.body.threshold = 1.0;
     bad.opening.std = [1.0, 0.0, 1.0];
-    bad.opening.input = [0, 32];
+    bad.opening.input = Some([0, 32]);
     bad.roi_margin = f64::NAN;
     let fields: Vec<String> = bad
         .validate()

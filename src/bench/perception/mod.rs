@@ -7,6 +7,7 @@
 
 mod robustness;
 mod run;
+mod segmentation;
 mod table;
 mod views;
 
@@ -15,5 +16,6 @@ pub use robustness::{Bin, Tail, gross, reliability, tails};
 pub use run::{
     Method, PerceptionBench, PerceptionRun, Record, evaluate, paper_settings, run_perception_bench,
 };
+pub use segmentation::{SegmentRecord, segmentation_markdown};
 pub use table::{HEADLINE_TILT_DEG, Row, camera_line, headline, markdown, rows};
 pub use views::{CAVITY, View, views};

@@ -6,10 +6,12 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::segmentation::{SegmentRecord, segment_view};
 use super::{CAVITY, Degradation, View, degrade, views};
 use crate::bench::BenchError;
 use crate::perceive::{Inputs, perceive, perceive_naive};
 use crate::robot::{Intrinsics, Response};
+use crate::segment::Segmenter;
 use crate::settings::{PerceptionSettings, PoseModel};
 
 /// A perception method under test.
@@ -84,6 +86,8 @@ pub struct PerceptionBench {
     pub views: Vec<View>,
     /// One record per view × method, in view then method order.
     pub records: Vec<Record>,
+    /// With a segmenter: one record per view.
+    pub segmentation: Vec<SegmentRecord>,
     /// Wall time, s.
     pub wall_s: f64,
 }
@@ -175,6 +179,8 @@ pub struct PerceptionRun<'a> {
     pub degradations: &'a [Degradation],
     /// A gross error with at least this confidence is a confident one.
     pub confidence_min: f64,
+    /// Masks from this segmenter instead of the renderer (the degradations apply on top).
+    pub segmenter: Option<&'a Segmenter>,
 }
 
 /// Runs the views with `jobs` threads, the `cylrun` method with `cylrun` settings.
@@ -197,22 +203,29 @@ pub fn run_perception_bench(
             body: rendered.body[0].clone(),
             opening: rendered.opening[0].clone(),
         };
+        let segmented = (run.segmenter)
+            .map(|s| segment_view(view.index, &mut inputs, s))
+            .transpose()
+            .map_err(BenchError::from)?;
         degrade(&mut inputs, view.degradation, view.seed);
         let records: Vec<Record> = Method::ALL
             .iter()
             .map(|&m| evaluate(view, &inputs, k, &truth, m, cylrun))
             .collect();
         tick();
-        records
+        Ok((records, segmented))
     };
-    let records: Vec<Record> = crate::bench::pool(jobs)?
-        .install(|| views.par_iter().map(one).collect::<Vec<_>>())
-        .into_iter()
-        .flatten()
-        .collect();
+    let done = crate::bench::pool(jobs)?.install(|| {
+        views
+            .par_iter()
+            .map(one)
+            .collect::<Result<Vec<_>, BenchError>>()
+    })?;
+    let (records, segmentation): (Vec<_>, Vec<_>) = done.into_iter().unzip();
     Ok(PerceptionBench {
         views,
-        records,
+        records: records.into_iter().flatten().collect(),
+        segmentation: segmentation.into_iter().flatten().collect(),
         wall_s: started.elapsed().as_secs_f64(),
     })
 }

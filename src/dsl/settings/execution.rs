@@ -3,7 +3,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::settings::ExecutionSettings;
+use crate::settings::{ExecutionSettings, MaskSource};
 
 use crate::dsl::units::Angle;
 
@@ -22,6 +22,10 @@ pub struct ExecutionSpec {
     /// A real segmenter's faults in the simulated camera's masks (none by default).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mask_faults: Option<MaskFaultsSpec>,
+    /// Where the simulated camera's masks come from: `rendered` (default, the renderer's) or
+    /// `segmenter` (the learned segmenter of `perception.segmenter`, on the rendered image).
+    #[serde(skip_serializing_if = "MaskSource::is_rendered")]
+    pub masks: MaskSource,
 }
 
 /// A learned segmenter's faults, all at once (bench-perception's `combined` set: masks eroded
@@ -53,6 +57,7 @@ impl Default for ExecutionSpec {
             rng_seed: e.rng_seed,
             realtime_factor: e.realtime_factor,
             mask_faults: None,
+            masks: MaskSource::Rendered,
         }
     }
 }

@@ -1,0 +1,92 @@
+//! `cylrun perceive` without masks: the segmenter finds every pipe in the image and the chosen
+//! one's masks become perception's inputs; `--debug` writes every pipe's masks.
+
+use std::path::Path;
+
+use super::Failure;
+use crate::perceive::Inputs;
+use crate::segment::{Segmented, Segmenter};
+
+/// What `cylrun perceive` without masks segments: the image, the segmenter's settings, the
+/// pipe asked for (1-based; the largest opening when `None`) and the debug folder.
+pub(super) struct Unmasked<'a> {
+    pub image: &'a Path,
+    pub segmenter: &'a Path,
+    pub pipe: Option<usize>,
+    pub debug: Option<&'a Path>,
+}
+
+/// The image and the masks the segmenter gives the chosen pipe.
+pub(super) fn segmented_inputs(args: &Unmasked<'_>) -> Result<Inputs, Failure> {
+    let segmenter = Segmenter::open(args.segmenter).map_err(|e| {
+        Failure::Input(format!(
+            "{e} (without --body-mask and --rim-mask the segmenter finds the masks)"
+        ))
+    })?;
+    let rgb = image::open(args.image)
+        .map_err(|e| {
+            Failure::Input(format!(
+                "cannot read the image `{}`: {e}",
+                args.image.display()
+            ))
+        })?
+        .to_rgb8();
+    let pipes = segmenter
+        .segment(&rgb)
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    if let Some(dir) = args.debug {
+        write_segments(&dir.join("segment"), &pipes)?;
+    }
+    let opening = |p: &Segmented| p.opening.pixels().filter(|v| v[0] > 0).count();
+    let chosen = match args.pipe {
+        Some(n) => pipes.get(n.wrapping_sub(1)).ok_or_else(|| {
+            Failure::Input(format!(
+                "--pipe {n}: the segmenter found {} pipe(s) in `{}`",
+                pipes.len(),
+                args.image.display()
+            ))
+        })?,
+        None => pipes.iter().max_by_key(|p| opening(p)).ok_or_else(|| {
+            Failure::Input(format!(
+                "the segmenter found no pipe in `{}`",
+                args.image.display()
+            ))
+        })?,
+    };
+    eprintln!(
+        "segmenter: {} pipe(s); perceiving the one at ({}, {}) {}×{} px, {} opening px",
+        pipes.len(),
+        chosen.roi.x,
+        chosen.roi.y,
+        chosen.roi.width,
+        chosen.roi.height,
+        opening(chosen)
+    );
+    let inputs = Inputs {
+        rgb,
+        body: chosen.body.clone(),
+        opening: chosen.opening.clone(),
+    };
+    inputs.check().map_err(|e| Failure::Input(e.to_string()))?;
+    Ok(inputs)
+}
+
+/// Every pipe's masks as `body_N.png` / `opening_N.png` and their regions in `pipes.json`.
+fn write_segments(dir: &Path, pipes: &[Segmented]) -> Result<(), Failure> {
+    std::fs::create_dir_all(dir).map_err(|e| Failure::write(dir, e))?;
+    for (i, pipe) in pipes.iter().enumerate() {
+        for (name, mask) in [("body", &pipe.body), ("opening", &pipe.opening)] {
+            let path = dir.join(format!("{name}_{}.png", i + 1));
+            mask.save(&path).map_err(|e| Failure::write(&path, e))?;
+        }
+    }
+    let listed: Vec<_> = pipes
+        .iter()
+        .map(|p| serde_json::json!({ "roi": p.roi, "body_px": p.area_px }))
+        .collect();
+    let path = dir.join("pipes.json");
+    let text = serde_json::to_string_pretty(&listed).map_err(|e| Failure::write(&path, e))?;
+    std::fs::write(&path, text + "\n").map_err(|e| Failure::write(&path, e))?;
+    eprintln!("wrote {} pipe(s)' masks to {}", pipes.len(), dir.display());
+    Ok(())
+}

@@ -1,0 +1,74 @@
+"""The shipped segmentation models in onnxruntime (Microsoft's runtime, not cylrun's tract) give
+the same masks as `cylrun perceive` does on the same images.
+
+Usage: python segmenter_onnxruntime.py CYLRUN OUT_DIR
+
+Renders views the models never saw (`cylrun render --dataset`, another seed than training),
+runs `cylrun perceive --image … --debug` without masks (so tract segments), and runs the same
+two stages in numpy + onnxruntime (tools/segmenter_numpy.py, written from the README). Per
+view: the same pipes, the same regions of interest, and each body and opening mask the same
+up to pixels whose probability sits within float rounding of the threshold (at most 0.2 % of a
+mask's pixels). Exits non-zero on the first failed check.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import onnxruntime
+from PIL import Image
+
+from checks import check
+
+CYLRUN, OUT = sys.argv[1], sys.argv[2]
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import segmenter_numpy as ref  # noqa: E402
+
+VIEWS, SEED = 12, 4242
+MODELS = os.path.join(ROOT, "models")
+
+
+def main():
+    views = os.path.join(OUT, "views")
+    subprocess.run([CYLRUN, "render", "--dataset", str(VIEWS), "--seed", str(SEED), "--out", views], check=True)
+    with open(os.path.join(MODELS, "segmenter.json")) as f:
+        settings = json.load(f)
+    sessions = {
+        name: onnxruntime.InferenceSession(os.path.join(MODELS, settings[name]["path"]), providers=["CPUExecutionProvider"])
+        for name in ["body", "opening"]
+    }
+    run = lambda name, x: sessions[name].run(None, {sessions[name].get_inputs()[0].name: x})[0]  # noqa: E731
+    compared, worst = 0, 0.0
+    for index in range(VIEWS):
+        name = f"{index:05}"
+        image = os.path.join(views, "images", f"{name}.png")
+        debug = os.path.join(OUT, name)
+        # Perception may fail on a view (no pipe, a rim cut off): the masks are written first.
+        subprocess.run(
+            [CYLRUN, "perceive", "--image", image, "--camera", os.path.join(views, "camera.json"),
+             "--diameter", "50mm", "--segmenter", os.path.join(MODELS, "segmenter.json"), "--debug", debug],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )
+        with open(os.path.join(debug, "segment", "pipes.json")) as f:
+            tract_pipes = json.load(f)
+        rgb = np.asarray(Image.open(image).convert("RGB"))
+        pipes = ref.segment(rgb, settings, run)
+        check(len(pipes) == len(tract_pipes), f"view {name}: {len(pipes)} pipe(s) in both runtimes")
+        for i, (body, opening, roi) in enumerate(pipes, start=1):
+            r = tract_pipes[i - 1]["roi"]
+            check((r["x"], r["y"], r["width"], r["height"]) == roi, f"view {name} pipe {i}: the same region {roi}")
+            for what, mine in [("body", body), ("opening", opening)]:
+                theirs = np.asarray(Image.open(os.path.join(debug, "segment", f"{what}_{i}.png"))) > 0
+                differ = int((mine != theirs).sum())
+                share = differ / max(int(mine.sum()), 1)
+                worst = max(worst, share)
+                check(share <= 0.002, f"view {name} pipe {i} {what}: {differ} of {int(mine.sum())} px differ")
+                compared += 1
+    check(compared >= 10, f"{compared} masks compared (worst {100 * worst:.3f} % of a mask's pixels differ)")
+
+
+if __name__ == "__main__":
+    main()
