@@ -1,5 +1,5 @@
 //! One ONNX segmentation model, loaded and checked against its settings, and run on an image
-//! to the probability of its class at every pixel.
+//! to the masks of its class: per-pixel logits, or YOLOv8-seg's instances.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -10,68 +10,47 @@ use tract_onnx::tract_hir::infer::Factoid;
 use tract_onnx::tract_hir::internal::DimLike;
 
 use super::error::SegmentError;
+use super::placement::Placement;
+use super::yolo;
 use crate::settings::{ModelSettings, OutputLayout};
 
-/// The probability of a model's class on the grid of its output, row by row.
-pub struct Probability {
-    width: usize,
-    height: usize,
-    values: Vec<f32>,
+/// A probability on a grid over the whole model input, row by row.
+pub(super) struct Probability {
+    pub(super) width: usize,
+    pub(super) height: usize,
+    pub(super) values: Vec<f32>,
 }
 
 impl Probability {
-    /// The pixels of a `width × height` image whose probability is above `threshold`: the
-    /// grid is sampled bilinearly, its pixel centres aligned with the image's.
-    pub fn mask(&self, width: u32, height: u32, threshold: f32) -> GrayImage {
+    /// The pixels of the image `placement` puts in the input whose probability is above
+    /// `threshold` (the grid sampled bilinearly, its pixel centres aligned with the input's)
+    /// and whose centre is inside `bounds` (`[x0, y0, x1, y1]`, input px) when given.
+    pub(super) fn mask(
+        &self,
+        placement: &Placement,
+        threshold: f32,
+        bounds: Option<[f32; 4]>,
+    ) -> GrayImage {
+        let (width, height) = placement.image_size();
+        let grid = placement.grid(self.width, self.height);
         let p = |x: usize, y: usize| self.values[y * self.width + x];
+        let inside = |x: u32, y: u32| {
+            bounds.is_none_or(|[x0, y0, x1, y1]| {
+                let (u, v) = placement.in_input(x, y);
+                (f64::from(x0)..f64::from(x1)).contains(&u)
+                    && (f64::from(y0)..f64::from(y1)).contains(&v)
+            })
+        };
         GrayImage::from_fn(width, height, |x, y| {
-            let (x0, x1, tx) = centre_aligned(x, width, self.width);
-            let (y0, y1, ty) = centre_aligned(y, height, self.height);
+            let (x0, x1, tx) = grid.x[x as usize];
+            let (y0, y1, ty) = grid.y[y as usize];
             let (tx, ty) = (tx as f32, ty as f32);
             let top = p(x0, y0) + (p(x1, y0) - p(x0, y0)) * tx;
             let bottom = p(x0, y1) + (p(x1, y1) - p(x0, y1)) * tx;
-            image::Luma([if top + (bottom - top) * ty > threshold {
-                255
-            } else {
-                0
-            }])
+            let on = top + (bottom - top) * ty > threshold && inside(x, y);
+            image::Luma([if on { 255 } else { 0 }])
         })
     }
-}
-
-/// Where sample `i` of `n` falls on a grid of `cells` with the pixel centres aligned: the two
-/// cells either side and the weight of the second (`tools/segmenter_numpy.py` is the same).
-fn centre_aligned(i: u32, n: u32, cells: usize) -> (usize, usize, f64) {
-    let at = ((f64::from(i) + 0.5) * cells as f64 / f64::from(n) - 0.5).max(0.0);
-    let lo = (at.floor() as usize).min(cells - 1);
-    (lo, (lo + 1).min(cells - 1), (at - lo as f64).min(1.0))
-}
-
-/// `image` resized to `width × height` by bilinear sampling at the pixel centres (no
-/// antialiasing, so that any runtime reproduces it exactly) and normalized: channel `c` is
-/// `(value / 255 − mean[c]) / std[c]`, in the model's `[1, 3, height, width]` layout.
-fn input_tensor(
-    image: &RgbImage,
-    [height, width]: [u32; 2],
-    mean: [f32; 3],
-    std: [f32; 3],
-) -> Tensor {
-    let (w, h) = image.dimensions();
-    let columns: Vec<_> = (0..width)
-        .map(|x| centre_aligned(x, width, w as usize))
-        .collect();
-    let rows: Vec<_> = (0..height)
-        .map(|y| centre_aligned(y, height, h as usize))
-        .collect();
-    let value = |x: usize, y: usize, c: usize| f64::from(image.get_pixel(x as u32, y as u32)[c]);
-    tract_ndarray::Array4::from_shape_fn((1, 3, height as usize, width as usize), |(_, c, y, x)| {
-        let ((x0, x1, tx), (y0, y1, ty)) = (columns[x], rows[y]);
-        let top = value(x0, y0, c) + (value(x1, y0, c) - value(x0, y0, c)) * tx;
-        let bottom = value(x0, y1, c) + (value(x1, y1, c) - value(x0, y1, c)) * tx;
-        let value = (top + (bottom - top) * ty) as f32;
-        (value / 255.0 - mean[c]) / std[c]
-    })
-    .into()
 }
 
 /// A loaded model and its settings.
@@ -101,8 +80,7 @@ impl std::fmt::Debug for Model {
 impl Model {
     /// Loads `settings.path` (relative to `base`) and checks that its input is
     /// `[1, 3, height, width]` (the size the model declares when the settings give none) and
-    /// its output `[1, classes, h, w]`: a mismatch is an error
-    /// naming both shapes.
+    /// its outputs what the settings' layout says: a mismatch is an error naming both shapes.
     pub fn load(settings: &ModelSettings, base: &Path) -> Result<Self, SegmentError> {
         let path = base.join(&settings.path);
         let load = |e: TractError| SegmentError::Load {
@@ -139,17 +117,15 @@ impl Model {
         let typed = (model.with_input_fact(0, f32::fact(want).into()))
             .and_then(|m| m.into_optimized())
             .map_err(load)?;
-        let produced: Vec<Option<usize>> = (typed.output_fact(0).map_err(load)?.shape.iter())
-            .map(|d| d.to_usize().ok())
-            .collect();
-        let OutputLayout::Logits { classes, .. } = settings.output;
-        let fits = produced.len() == 4
-            && produced[0] == Some(1)
-            && produced[1] == Some(classes as usize)
-            && produced[2..].iter().all(|d| d.is_some_and(|d| d > 0));
-        if !fits {
-            let logits = format!("1×{classes}×h×w (the logits of {classes} classes)");
-            return Err(mismatch("output", shape(&produced), logits));
+        let produced = (0..typed.outputs.len())
+            .map(|i| {
+                let fact = typed.output_fact(i).map_err(load)?;
+                Ok(fact.shape.iter().map(|d| d.to_usize().ok()).collect())
+            })
+            .collect::<Result<Vec<Vec<Option<usize>>>, _>>()?;
+        if let Err(wanted) = check_outputs(&settings.output, &produced) {
+            let model = produced.iter().map(|d| shape(d)).collect::<Vec<_>>();
+            return Err(mismatch("output", model.join(" and "), wanted));
         }
         Ok(Self {
             plan: typed.into_runnable().map_err(load)?,
@@ -164,35 +140,94 @@ impl Model {
         &self.settings
     }
 
-    /// The probability of the model's class over `image`, resized to the model's input and
-    /// normalized as the settings say: the softmax of the logits over the classes, the
-    /// logistic function of the one logit when there is one class.
-    pub fn probability(&self, image: &RgbImage) -> Result<Probability, SegmentError> {
+    /// The model's masks of its class over `image`, fitted to the model's input and
+    /// normalized as the settings say. Per-pixel logits give one mask: the pixels where the
+    /// softmax over the classes (the logistic function of the one logit when there is one
+    /// class) is above the threshold. YOLOv8-seg gives one mask per instance kept, the most
+    /// confident first.
+    pub fn masks(&self, image: &RgbImage) -> Result<Vec<GrayImage>, SegmentError> {
         let run = |e: TractError| SegmentError::Run {
             path: self.path.clone(),
             reason: format!("{e:#}"),
         };
-        let input = input_tensor(image, self.input, self.settings.mean, self.settings.std);
+        let placement = Placement::new(self.settings.resize, image.dimensions(), self.input);
+        let input = placement.input_tensor(image, self.settings.mean, self.settings.std);
         let outputs = self.plan.run(tvec!(input.into())).map_err(run)?;
-        let logits = outputs[0].to_plain_array_view::<f32>().map_err(run)?;
-        let OutputLayout::Logits { classes, class } = self.settings.output;
-        let (height, width) = (logits.shape()[2], logits.shape()[3]);
-        let values = (0..height * width)
-            .map(|i| {
-                let at = |c: usize| logits[[0, c, i / width, i % width]];
-                let own = at(class as usize);
-                let others: f32 = (0..classes as usize).map(|c| (at(c) - own).exp()).sum();
-                if classes == 1 {
-                    1.0 / (1.0 + (-own).exp())
-                } else {
-                    1.0 / others
+        let threshold = self.settings.threshold;
+        match self.settings.output {
+            OutputLayout::Logits { classes, class } => {
+                let logits = outputs[0].to_plain_array_view::<f32>().map_err(run)?;
+                let probability = softmax(logits, classes as usize, class as usize);
+                Ok(vec![probability.mask(&placement, threshold, None)])
+            }
+            OutputLayout::Yolov8Seg { .. } => {
+                let candidates = outputs[0].to_plain_array_view::<f32>().map_err(run)?;
+                let prototypes = outputs[1].to_plain_array_view::<f32>().map_err(run)?;
+                let instances = yolo::instances(&self.settings.output, candidates, prototypes);
+                Ok((instances.iter())
+                    .map(|(bounds, p)| p.mask(&placement, threshold, Some(*bounds)))
+                    .collect())
+            }
+        }
+    }
+}
+
+/// The outputs `layout` needs, for people, when the model's (`produced`) are not those.
+fn check_outputs(layout: &OutputLayout, produced: &[Vec<Option<usize>>]) -> Result<(), String> {
+    let positive = |d: &Option<usize>| d.is_some_and(|d| d > 0);
+    match *layout {
+        OutputLayout::Logits { classes, .. } => {
+            let fits = produced.first().is_some_and(|d| {
+                d.len() == 4
+                    && d[0] == Some(1)
+                    && d[1] == Some(classes as usize)
+                    && d[2..].iter().all(positive)
+            });
+            fits.then_some(())
+                .ok_or_else(|| format!("1×{classes}×h×w (the logits of {classes} classes)"))
+        }
+        OutputLayout::Yolov8Seg { classes, .. } => {
+            let fits = match produced {
+                [candidates, prototypes, ..] => {
+                    let m = prototypes.get(1).copied().flatten().unwrap_or(0);
+                    prototypes.len() == 4
+                        && prototypes[0] == Some(1)
+                        && prototypes[1..].iter().all(positive)
+                        && candidates.len() == 3
+                        && candidates[0] == Some(1)
+                        && candidates[1] == Some(4 + classes as usize + m)
+                        && positive(&candidates[2])
                 }
+                _ => false,
+            };
+            fits.then_some(()).ok_or_else(|| {
+                format!(
+                    "1×(4+{classes}+M)×N and 1×M×h×w (YOLOv8-seg's candidates of {classes} classes \
+                     with M mask coefficients, and its M prototypes)"
+                )
             })
-            .collect();
-        Ok(Probability {
-            width,
-            height,
-            values,
+        }
+    }
+}
+
+/// The probability of `class` from `[1, classes, h, w]` logits: their softmax, or the
+/// logistic function of the one logit.
+fn softmax(logits: tract_ndarray::ArrayViewD<f32>, classes: usize, class: usize) -> Probability {
+    let (height, width) = (logits.shape()[2], logits.shape()[3]);
+    let values = (0..height * width)
+        .map(|i| {
+            let at = |c: usize| logits[[0, c, i / width, i % width]];
+            let own = at(class);
+            if classes == 1 {
+                1.0 / (1.0 + (-own).exp())
+            } else {
+                1.0 / (0..classes).map(|c| (at(c) - own).exp()).sum::<f32>()
+            }
         })
+        .collect();
+    Probability {
+        width,
+        height,
+        values,
     }
 }

@@ -63,21 +63,24 @@ impl Segmenter {
         Self::load(&settings, file.parent().unwrap_or(Path::new(".")))
     }
 
-    /// Every pipe in `image`, in the raster order of its body's first pixel.
+    /// Every pipe in `image`: the connected components of each body mask the model gives (of
+    /// the one mask of per-pixel logits, in the raster order of their first pixels; of each
+    /// YOLOv8-seg instance, the most confident first). Each one's opening is the opening
+    /// model's first mask on its region of interest: its class's pixels, or its most
+    /// confident instance.
     pub fn segment(&self, image: &RgbImage) -> Result<Vec<Segmented>, SegmentError> {
         let (w, h) = image.dimensions();
-        let threshold = self.body.settings().threshold;
-        let body = self.body.probability(image)?.mask(w, h, threshold);
-        instances(&body, self.min_area_px)
-            .into_iter()
+        let bodies = self.body.masks(image)?;
+        (bodies.iter())
+            .flat_map(|body| instances(body, self.min_area_px))
             .map(|instance| {
                 let roi = instance.bounds.enlarged(self.roi_margin, w, h);
                 let region = imageops::crop_imm(image, roi.x, roi.y, roi.width, roi.height);
-                let threshold = self.opening.settings().threshold;
-                let local = (self.opening.probability(&region.to_image())?)
-                    .mask(roi.width, roi.height, threshold);
+                let local = self.opening.masks(&region.to_image())?.into_iter().next();
                 let mut opening = GrayImage::new(w, h);
-                imageops::replace(&mut opening, &local, roi.x.into(), roi.y.into());
+                if let Some(local) = local {
+                    imageops::replace(&mut opening, &local, roi.x.into(), roi.y.into());
+                }
                 Ok(Segmented {
                     body: instance.mask,
                     opening,

@@ -27,6 +27,6 @@ pub use planner::PlannerSettings;
 pub use problem::{Problem, ProblemKind, Problems};
 pub use refine::{RefineMode, RefineSettings};
 pub use search::SearchSettings;
-pub use segmenter::{ModelSettings, OutputLayout, SegmenterSettings};
+pub use segmenter::{ModelSettings, OutputLayout, Resize, SegmenterSettings};
 pub use visibility::VisibilityModel;
 pub use weights::{HardWeights, QualityWeights, Weights};

@@ -51,6 +51,9 @@ pub struct ModelSettings {
     /// Per-channel standard deviation on the 0–1 scale.
     #[serde(default = "default_std")]
     pub std: [f32; 3],
+    /// How the image is fitted to the input (default: stretched over all of it).
+    #[serde(default, skip_serializing_if = "Resize::is_stretch")]
+    pub resize: Resize,
     /// A pixel belongs to the class when its probability is above this.
     #[serde(default = "default_threshold")]
     pub threshold: f32,
@@ -72,6 +75,25 @@ fn default_threshold() -> f32 {
     0.5
 }
 
+/// How an image is fitted to a model's input.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Resize {
+    /// Resized to the input's size, whatever its aspect ratio.
+    #[default]
+    Stretch,
+    /// Scaled to fit inside the input with its aspect ratio kept, centred, and the rest filled
+    /// with grey 114 (Ultralytics' `LetterBox`, what YOLO models are trained with).
+    Letterbox,
+}
+
+impl Resize {
+    /// Whether this is the default (left out of written settings).
+    pub fn is_stretch(&self) -> bool {
+        *self == Self::Stretch
+    }
+}
+
 /// The layout of a segmentation model's output.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "format", rename_all = "snake_case", deny_unknown_fields)]
@@ -85,6 +107,44 @@ pub enum OutputLayout {
         /// The index of the class wanted (the body, or the opening).
         class: u32,
     },
+    /// Ultralytics YOLOv8-seg's instance output, what most robotics teams train with: output 0
+    /// is `[1, 4 + classes + M, N]` (per candidate: box centre and size in input px, the
+    /// classes' scores, M mask coefficients), output 1 the prototypes `[1, M, h, w]`. Each
+    /// candidate whose best class is `class` with a score of at least `score_min` is kept,
+    /// overlapping ones suppressed (non-maximum suppression), and each kept one's mask is the
+    /// logistic function of its coefficients times the prototypes, cropped to its box.
+    Yolov8Seg {
+        /// The number of classes the model was trained on.
+        classes: u32,
+        /// The index of the class wanted.
+        class: u32,
+        /// The lowest score kept (Ultralytics' `conf`).
+        #[serde(default = "default_score_min")]
+        score_min: f32,
+        /// A candidate whose box overlaps a better one's by more than this IoU is suppressed
+        /// (Ultralytics' `iou`).
+        #[serde(default = "default_nms_iou")]
+        nms_iou: f32,
+    },
+}
+
+fn default_score_min() -> f32 {
+    0.25
+}
+
+fn default_nms_iou() -> f32 {
+    0.7
+}
+
+impl OutputLayout {
+    /// The number of classes and the index of the class wanted.
+    pub fn class(&self) -> (u32, u32) {
+        match *self {
+            Self::Logits { classes, class } | Self::Yolov8Seg { classes, class, .. } => {
+                (classes, class)
+            }
+        }
+    }
 }
 
 impl Default for OutputLayout {
@@ -140,14 +200,26 @@ impl ModelSettings {
                 "a probability in (0, 1)",
             );
         }
-        match self.output {
-            OutputLayout::Logits { classes, class } => {
-                if class >= classes {
+        let (classes, class) = self.output.class();
+        if class >= classes {
+            out.push(
+                ProblemKind::OutOfRange,
+                "output/class",
+                format!("class {class} of a model with {classes} classes"),
+                format!("a class index below {classes}"),
+            );
+        }
+        if let OutputLayout::Yolov8Seg {
+            score_min, nms_iou, ..
+        } = self.output
+        {
+            for (field, value) in [("output/score_min", score_min), ("output/nms_iou", nms_iou)] {
+                if !(value > 0.0 && value <= 1.0) {
                     out.push(
                         ProblemKind::OutOfRange,
-                        "output/class",
-                        format!("class {class} of a model with {classes} classes"),
-                        format!("a class index below {classes}"),
+                        field,
+                        format!("{value} is not in (0, 1]"),
+                        "a fraction in (0, 1]",
                     );
                 }
             }

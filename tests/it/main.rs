@@ -23,3 +23,4 @@ mod segmenter;
 mod solver;
 mod specs;
 mod tls;
+mod yolo;

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use super::common::scratch;
 use cylrun::segment::{SegmentError, Segmenter};
-use cylrun::settings::{ModelSettings, OutputLayout, SegmenterSettings};
+use cylrun::settings::{ModelSettings, OutputLayout, Resize, SegmenterSettings};
 use image::{GrayImage, Rgb, RgbImage};
 use prost::Message;
 use tract_onnx::pb::tensor_shape_proto::{Dimension, dimension};
@@ -19,7 +19,7 @@ use tract_onnx::pb::{
 
 const FLOAT: i32 = 1;
 
-fn value(name: &str, dims: &[Option<i64>]) -> ValueInfoProto {
+pub(super) fn value(name: &str, dims: &[Option<i64>]) -> ValueInfoProto {
     let dim = |d: &Option<i64>| Dimension {
         value: Some(match d {
             Some(n) => dimension::Value::DimValue(*n),
@@ -42,7 +42,7 @@ fn value(name: &str, dims: &[Option<i64>]) -> ValueInfoProto {
     }
 }
 
-fn tensor(name: &str, dims: &[i64], data: Vec<f32>) -> TensorProto {
+pub(super) fn tensor(name: &str, dims: &[i64], data: Vec<f32>) -> TensorProto {
     TensorProto {
         name: name.into(),
         dims: dims.to_vec(),
@@ -52,7 +52,7 @@ fn tensor(name: &str, dims: &[i64], data: Vec<f32>) -> TensorProto {
     }
 }
 
-fn ints(name: &str, values: &[i64]) -> AttributeProto {
+pub(super) fn ints(name: &str, values: &[i64]) -> AttributeProto {
     AttributeProto {
         name: name.into(),
         r#type: attribute_proto::AttributeType::Ints as i32,
@@ -137,7 +137,7 @@ fn scene() -> RgbImage {
     })
 }
 
-fn iou(mask: &GrayImage, truth: impl Fn(u32, u32) -> bool) -> f64 {
+pub(super) fn iou(mask: &GrayImage, truth: impl Fn(u32, u32) -> bool) -> f64 {
     let (mut both, mut either) = (0, 0);
     for (x, y, p) in mask.enumerate_pixels() {
         let (m, t) = (p[0] > 0, truth(x, y));
@@ -166,6 +166,7 @@ fn settings(dir: &Path, body_classes: &[([f32; 3], f32)]) -> SegmenterSettings {
         input: Some(input),
         mean: [0.0; 3],
         std: [1.0; 3],
+        resize: Resize::Stretch,
         threshold: 0.5,
         output: OutputLayout::Logits {
             classes: classes as u32,
