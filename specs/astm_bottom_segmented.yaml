@@ -1,9 +1,10 @@
 # yaml-language-server: $schema=../schemas/mission.schema.json
 #
-# specs/astm_bottom.yaml with the masks a real camera would have to make: the simulated camera
-# renders only the image, and the learned segmenter shipped in models/ (README, "Segmentation
-# from the RGB image") finds every pipe's body and opening in it. The renderer's opening only
-# says which pipe found is which target; perception, planning and verification see nothing else.
+# specs/astm_bottom.yaml as a real camera would run it: the simulated camera sends the image
+# alone, with no masks, and the runner finds every pipe's body and opening in it with the
+# learned segmenter shipped in models/ (README, "Segmentation from the RGB image"). Each target
+# gets the pipe whose opening is nearest its `expected` opening; perception, planning and
+# verification see nothing of the renderer's masks.
 name: astm_bottom_segmented
 description: The ASTM linear-rail mission perceived from the learned segmenter's masks, not the renderer's
 platform: tabletop
@@ -12,8 +13,8 @@ robot:
   start: stowed
 
 # Each pipe is perceived (§III-C): the arm unfolds to the survey posture and captures one image
-# of the rail; every pipe is found in it (the simulated platform renders the scene, and its
-# segmenter gives each pipe's body and rim masks). At each pipe's first view the camera looks
+# of the rail; every pipe is found in it (the simulated platform renders the scene; the runner
+# segments it). At each pipe's first view the camera looks
 # again from close (`second_look`, on by default) and the arm moves again if the closer
 # estimate needs it. `truth` is the simulation's: where the pipes really are. The camera
 # renders it and the report verifies every view against it, so perception error shows in the
@@ -44,7 +45,8 @@ scene:
 targets:
   - id: pipe_1                  # faces the robot's base, yawed 22°
     cavity: &astm { inner_diameter: 50 mm, outer_diameter: 60 mm, length: 55 mm }
-    source: { capture: { posture: survey, retry_postures: [observe] } }
+    source: { capture: { posture: survey, retry_postures: [observe],
+                         expected: { frame: world, opening: [0.55, -0.22, 0.17] } } }
     truth:
       frame: world
       opening: [0.5489, -0.2196, 0.17]
@@ -54,11 +56,13 @@ targets:
       chart: { landolt: [{ gap: 6 mm, orientation: left, centre: [-7 mm, 0 mm] }, { gap: 2 mm, orientation: up_right, centre: [14 mm, 0 mm] }] }
   - id: pipe_2                  # faces the robot, tilted 20°: the opening looks down
     cavity: *astm
-    source: { capture: { posture: survey, retry_postures: [observe] } }
+    source: { capture: { posture: survey, retry_postures: [observe],
+                         expected: { frame: world, opening: [0.55, -0.12, 0.21] } } }
     truth: { frame: world, opening: [0.5483, -0.12, 0.2112], axis: [0.9397, 0.0, 0.342] }
   - id: pipe_3                  # faces the robot straight on
     cavity: *astm
-    source: { capture: { posture: survey, retry_postures: [observe] } }
+    source: { capture: { posture: survey, retry_postures: [observe],
+                         expected: { frame: world, opening: [0.55, 0.0, 0.17] } } }
     truth:
       frame: world
       opening: [0.545, 0.0, 0.17]
@@ -67,17 +71,21 @@ targets:
       chart: { landolt: [{ gap: 4 mm, orientation: up_left }, { gap: 2 mm, orientation: right }, { gap: 1 mm, orientation: down }] }
   - id: pipe_4                  # tilted 50°: the opening looks up toward the robot
     cavity: *astm
-    source: { capture: { posture: survey, retry_postures: [observe] } }
+    source: { capture: { posture: survey, retry_postures: [observe],
+                         expected: { frame: world, opening: [0.56, 0.12, 0.16] } } }
     truth: { frame: world, opening: [0.5646, 0.12, 0.1621], axis: [0.6428, 0.0, -0.766] }
   - id: pipe_5                  # yawed 22° toward the base, tilted 30°
     cavity: *astm
-    source: { capture: { posture: survey, retry_postures: [observe] } }
+    source: { capture: { posture: survey, retry_postures: [observe],
+                         expected: { frame: world, opening: [0.56, 0.22, 0.23] } } }
     truth: { frame: world, opening: [0.5558, 0.2223, 0.2275], axis: [0.8041, 0.3216, -0.5] }
 
-# The simulated camera's masks come from the segmenter (models relative to this file; their
-# input sizes are read from the models).
+# The simulated camera sends the image alone, as a real one does; the runner segments it with
+# the models below (relative to this file; their input sizes are read from the models) and
+# tells the pipes apart by each target's `expected` opening: the fixture drawing's positions,
+# to the nearest centimetre, within 40 mm.
 execution:
-  masks: segmenter
+  masks: none
 perception:
   segmenter:
     body: { path: ../models/body.onnx }

@@ -182,6 +182,30 @@ impl CaptureResult {
             })
     }
 
+    /// Decodes the image.
+    ///
+    /// # Errors
+    /// [`DecodeError`] when it is not a base64 PNG.
+    pub fn image(&self) -> Result<RgbImage, DecodeError> {
+        let bytes = self.image_png_bytes()?;
+        image::load_from_memory_with_format(&bytes, ImageFormat::Png)
+            .map(|i| i.to_rgb8())
+            .map_err(|e| DecodeError::Png {
+                what: "image",
+                reason: e.to_string(),
+            })
+    }
+
+    /// Adds masks for `target_id` (found on the runner's side, when the platform sent the
+    /// image alone).
+    pub fn add_masks(&mut self, target_id: &str, body: &GrayImage, rim: &GrayImage) {
+        self.masks.push(CaptureMask {
+            target_id: target_id.to_owned(),
+            body_png: encode_gray(body),
+            rim_png: encode_gray(rim),
+        });
+    }
+
     /// Decodes the image and the masks of `target_id`.
     ///
     /// # Errors

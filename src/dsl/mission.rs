@@ -183,6 +183,30 @@ pub struct CaptureSourceSpec {
     /// most confident one is kept.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub retry_postures: Vec<String>,
+    /// Roughly where the opening is (a fixture drawing, a tape measure): when the platform's
+    /// capture gives the image alone, as a real camera does, the runner segments it with
+    /// `perception.segmenter` and takes the pipe whose opening is nearest this point in the
+    /// image.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expected: Option<ExpectedSpec>,
+}
+
+/// Roughly where a captured target's opening is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ExpectedSpec {
+    /// The frame `opening` is expressed in (`world` or `base`).
+    pub frame: FrameKind,
+    /// The opening's centre, roughly.
+    pub opening: [Length; 3],
+    /// How far off it may be: a pipe whose opening is farther from it (at its depth in the
+    /// image) is not this target's.
+    #[serde(default = "default_within")]
+    pub within: Length,
+}
+
+fn default_within() -> Length {
+    Length(0.04)
 }
 
 /// Where a cavity really is (simulation), and what its bottom shows.

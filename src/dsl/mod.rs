@@ -22,9 +22,9 @@ pub use diagnostic::{
 };
 pub use load::{Loaded, load_document, read_source};
 pub use mission::{
-    AcuitySpec, CaptureSourceSpec, CavitySpec, FrameKind, GazeSpec, MissionSpec, ObservationSpec,
-    PerceptionSourceSpec, PlatformRef, PoseSourceSpec, SourceSpec, StandoffSpec, TargetSpec,
-    TruthSpec,
+    AcuitySpec, CaptureSourceSpec, CavitySpec, ExpectedSpec, FrameKind, GazeSpec, MissionSpec,
+    ObservationSpec, PerceptionSourceSpec, PlatformRef, PoseSourceSpec, SourceSpec, StandoffSpec,
+    TargetSpec, TruthSpec,
 };
 pub use platform::{AgentLimitsSpec, DriverSpec, LimitsSpec, PlatformSpec};
 pub use schema::{

@@ -17,4 +17,4 @@ pub use compile::{hex_sha256, load_mission, load_missions};
 pub use platform::{load_platform, resolve_platform_file};
 pub use robot::CompiledRobot;
 pub use settings::StageSettings;
-pub use types::{Cavity, Mission, MissionSet, TargetSource, TargetTask};
+pub use types::{Cavity, Expected, Mission, MissionSet, TargetSource, TargetTask};

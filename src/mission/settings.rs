@@ -143,11 +143,17 @@ fn perception(p: &PerceptionSettings, path: &Path) -> PerceptionSettings {
 /// (and an error when the simulated camera's masks need one).
 fn segmenter(check: &mut Checker<'_>, settings: &StageSettings) -> Option<Arc<Segmenter>> {
     let Some(s) = &settings.perception.segmenter else {
-        if settings.execution.masks == MaskSource::Segmenter {
+        let masks = settings.execution.masks;
+        if !masks.is_rendered() {
+            let name = if masks == MaskSource::None {
+                "none"
+            } else {
+                "segmenter"
+            };
             check.error(
                 ErrorKind::UnknownName,
                 "/execution/masks",
-                "`masks: segmenter` but the spec has no `perception.segmenter`",
+                format!("`masks: {name}` but the spec has no `perception.segmenter`"),
                 "a `perception.segmenter` with the body and opening models",
             );
         }

@@ -8,7 +8,7 @@ use nalgebra::{Point3, Unit, Vector3};
 
 use super::checks::Checker;
 use super::robot::{CompiledRobot, Postures, relative_to, resolve_posture};
-use super::types::{Cavity, TargetSource, TargetTask};
+use super::types::{Cavity, Expected, TargetSource, TargetTask};
 use crate::dsl::{ErrorKind, FrameKind, ObservationSpec, PoseSourceSpec, SourceSpec, TargetSpec};
 use crate::observe::{Constraints, camera_fk};
 use crate::robot::Iso;
@@ -151,12 +151,21 @@ pub(super) fn compile_targets(
                     })
                     .collect();
                 let retries: Option<Vec<_>> = retries.into_iter().collect();
-                q.zip(retries).map(|(q, retries)| TargetSource::Capture {
-                    posture: c.posture.clone(),
-                    q,
-                    second_look: c.second_look,
-                    retries,
-                })
+                let at = format!("{at}/source/capture/expected");
+                // `Some(None)`: none given; `None`: given but unusable (reported).
+                let expected = match &c.expected {
+                    None => Some(None),
+                    Some(e) => expected(check, &at, e, world_from_base).map(Some),
+                };
+                q.zip(retries)
+                    .zip(expected)
+                    .map(|((q, retries), expected)| TargetSource::Capture {
+                        posture: c.posture.clone(),
+                        q,
+                        second_look: c.second_look,
+                        retries,
+                        expected,
+                    })
             }
         };
         let truth = target.truth.as_ref().and_then(|t| {
@@ -386,6 +395,37 @@ pub(super) fn constraints(
         c.read_gap_m = Some(read.gap.si());
     }
     c
+}
+
+/// A capture target's expected opening in the base frame; `None` (with the error reported)
+/// when it cannot be used.
+fn expected(
+    check: &mut Checker<'_>,
+    at: &str,
+    spec: &crate::dsl::ExpectedSpec,
+    world_from_base: &crate::robot::Iso,
+) -> Option<Expected> {
+    let opening = Vector3::from(spec.opening.map(|v| v.si()));
+    let finite =
+        (0..3).all(|i| check.finite(&format!("{at}/opening/{i}"), opening[i], "a coordinate"));
+    let within = check.positive(&format!("{at}/within"), spec.within.si(), "the tolerance");
+    let base_from = match spec.frame {
+        FrameKind::Base => crate::robot::Iso::identity(),
+        FrameKind::World => world_from_base.inverse(),
+        FrameKind::Camera => {
+            check.error(
+                ErrorKind::Schema,
+                &format!("{at}/frame"),
+                "an expected opening in the camera frame",
+                "`world` or `base`",
+            );
+            return None;
+        }
+    };
+    (finite && within).then(|| Expected {
+        opening: base_from.transform_point(&Point3::from(opening)).coords,
+        within: spec.within.si(),
+    })
 }
 
 fn pose_source(

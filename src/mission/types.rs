@@ -159,7 +159,18 @@ pub enum TargetSource {
         /// Postures (name, joint values) to capture again from when the estimate is not
         /// confident enough, in order.
         retries: Vec<(String, Vec<f64>)>,
+        /// Roughly where the opening is, to tell pipes apart in an image the runner segments.
+        expected: Option<Expected>,
     },
+}
+
+/// Roughly where a captured target's opening is, base frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Expected {
+    /// The opening's centre, m.
+    pub opening: Vector3<f64>,
+    /// How far off it may be, m.
+    pub within: f64,
 }
 
 impl TargetTask {

@@ -10,15 +10,19 @@ use crate::dispatch::{
     PROTOCOL_VERSION, check_capture,
 };
 use crate::mission::{TargetSource, TargetTask};
+use crate::report::PipeMatch;
 
 use super::run::{Event, Runner};
+use super::segmented::{Wanted, segment_capture};
 use super::source::{Resolved, SourceFailure, from_capture, from_files};
 use super::world::tube_obstacle;
 
-/// One capture posture's image, or why there is none.
+/// One capture posture's image, or why there is none, and how the runner found the pipes of
+/// targets whose masks the platform did not send.
 struct Captured {
     posture: String,
     image: Result<CaptureResult, SourceFailure>,
+    matches: Vec<PipeMatch>,
 }
 
 impl Runner<'_> {
@@ -104,7 +108,7 @@ impl Runner<'_> {
         {
             current.clone_from(&m.achieved_joints_rad);
         }
-        let image = match &motion {
+        let mut image = match &motion {
             _ if reached => self.capture(posture),
             // The move never reached the platform: a dispatch failure, not perception's.
             Some(m) if m.achieved_joints_rad.is_empty() => {
@@ -119,21 +123,43 @@ impl Runner<'_> {
         if let Some(m) = motion {
             self.report.captures.push(m);
         }
+        let wanted: Vec<Wanted<'_>> = (self.mission.targets.iter())
+            .filter_map(|t| match &t.source {
+                TargetSource::Capture {
+                    posture: first,
+                    retries,
+                    expected,
+                    ..
+                } if first == posture || retries.iter().any(|(name, _)| name == posture) => {
+                    Some(Wanted {
+                        id: &t.id,
+                        expected: *expected,
+                    })
+                }
+                _ => None,
+            })
+            .collect();
+        let matches = match &mut image {
+            Ok(capture) => segment_capture(self.mission, capture, &wanted),
+            Err(_) => Vec::new(),
+        };
         captures.push(Captured {
             posture: posture.to_owned(),
             image,
+            matches,
         });
     }
 
     /// Perceives `task` in the capture at `posture`.
     fn perceive_in(&self, task: &TargetTask, posture: &str, captures: &[Captured]) -> Resolved {
         let captured = captures.iter().find(|c| c.posture == posture);
-        match captured.map(|c| &c.image) {
-            Some(Ok(capture)) => {
+        match captured.map(|c| (&c.image, &c.matches)) {
+            Some((Ok(capture), matches)) => {
                 let folder = self.image_folder("captures", posture);
-                from_capture(self.mission, task, capture, posture, &folder, None)
+                let matched = matches.iter().find(|m| m.target_id == task.id);
+                from_capture(self.mission, task, capture, posture, &folder, None, matched)
             }
-            Some(Err(why)) => Resolved::failed(why.clone()),
+            Some((Err(why), _)) => Resolved::failed(why.clone()),
             None => Resolved::failed(SourceFailure::NoCapture),
         }
     }

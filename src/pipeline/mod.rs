@@ -10,6 +10,7 @@ mod planning;
 mod reading;
 mod run;
 mod second_look;
+mod segmented;
 mod solve;
 mod source;
 mod target;

@@ -5,13 +5,14 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::dispatch::CaptureResult;
-use crate::mission::TargetTask;
+use crate::mission::{TargetSource, TargetTask};
 use crate::observe::Target;
 use crate::report::{
     LookDecision, MotionReport, PerceptionRecord, SecondLook, TargetBase, Visit, VisitEnd,
 };
 
 use super::run::{Event, Runner};
+use super::segmented::{Wanted, near, segment_capture};
 use super::source::{Resolved, from_capture};
 use super::world::tube_obstacle;
 
@@ -63,16 +64,28 @@ impl Runner<'_> {
         let q = approach.achieved_joints_rad.clone();
         let label = format!("view-{}", task.id);
         let folder = self.image_folder("captures", &label);
-        let captured = self.capture(&label);
-        let resolved = match &captured {
-            Ok(capture) => from_capture(
-                self.mission,
-                task,
-                capture,
-                "first view",
-                &folder,
-                Some(first),
-            ),
+        let mut captured = self.capture(&label);
+        let resolved = match &mut captured {
+            Ok(capture) => {
+                let within = match &task.source {
+                    TargetSource::Capture { expected, .. } => expected.map(|e| e.within),
+                    _ => None,
+                };
+                let wanted = Wanted {
+                    id: &task.id,
+                    expected: Some(near(first.opening, within)),
+                };
+                let matches = segment_capture(self.mission, capture, &[wanted]);
+                from_capture(
+                    self.mission,
+                    task,
+                    capture,
+                    "first view",
+                    &folder,
+                    Some(first),
+                    matches.first(),
+                )
+            }
             Err(why) => Resolved::failed(why.clone()),
         };
         let capture = captured.ok();

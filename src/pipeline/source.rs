@@ -13,7 +13,7 @@ use crate::observe::{Target, camera_fk, target_transform};
 use crate::perceive::{
     BottomPrior, Failure, Inputs, axis_from_bottom, luminance, perceive, to_gray,
 };
-use crate::report::PerceptionRecord;
+use crate::report::{PerceptionRecord, PipeMatch};
 
 /// Why a task has no target to visit.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -300,6 +300,7 @@ pub fn from_capture(
     posture: &str,
     folder: &ImageFolder,
     prior: Option<&Target>,
+    matched: Option<&PipeMatch>,
 ) -> Resolved {
     let names = [
         "image.png".to_owned(),
@@ -323,7 +324,13 @@ pub fn from_capture(
                 ),
             }));
         }
-        Err(e @ DecodeError::NoMasks { .. }) => Err(Failure::Input(e.to_string())),
+        Err(e @ DecodeError::NoMasks { .. }) => Err(Failure::Input(match matched {
+            Some(m) => format!("{e}, and the runner's segmenter found none: {}", m.note),
+            None if mission.segmenter.is_none() => format!(
+                "{e}, and the mission has no `perception.segmenter` to find them in the image"
+            ),
+            None => e.to_string(),
+        })),
     };
     let paths = names.clone().map(|n| folder.recorded(&n));
     let shot = Shot {
@@ -332,7 +339,11 @@ pub fn from_capture(
         posture,
         images: paths,
     };
-    perceive_at(mission, task, inputs, prior, shot)
+    let mut resolved = perceive_at(mission, task, inputs, prior, shot);
+    if let Some(record) = &mut resolved.record {
+        record.segmented = matched.cloned();
+    }
+    resolved
 }
 
 fn save_images(

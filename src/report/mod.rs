@@ -24,7 +24,7 @@ pub use fleet::{
     FleetReport, PlatformSection, fleet_summary_table, write_fleet_report, write_section,
 };
 pub use html::render_html;
-pub use perception::PerceptionRecord;
+pub use perception::{PerceptionRecord, PipeMatch};
 pub use planning::{PlanStatus, PlanningRecord};
 pub use pose::PoseReport;
 pub use reading::ReadingRecord;

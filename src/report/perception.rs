@@ -41,6 +41,32 @@ pub struct PerceptionRecord {
     /// At a second look: the bottom circle the axis was fitted from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bottom: Option<BottomFit>,
+    /// When the platform sent the image alone: how the runner's segmenter found this
+    /// target's pipe in it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub segmented: Option<PipeMatch>,
+}
+
+/// How the runner found a target's pipe in an image the platform sent without masks: the
+/// segmenter's pipes, and the one whose opening is nearest where the target is expected.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct PipeMatch {
+    /// The target.
+    pub target_id: String,
+    /// How many pipes the segmenter found in the image.
+    pub pipes: usize,
+    /// The pipe given to the target (1-based, in the segmenter's order); none when no pipe
+    /// was near enough.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pipe: Option<usize>,
+    /// Where the expected opening projects into the image, px.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expected_px: Option<[f64; 2]>,
+    /// How far the pipe's opening is from there, m at the expected depth.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset_m: Option<f64>,
+    /// How the pipe was chosen, or why none was.
+    pub note: String,
 }
 
 impl PerceptionRecord {
@@ -66,6 +92,7 @@ impl PerceptionRecord {
             centre_error_m: None,
             axis_error_rad: None,
             bottom: None,
+            segmented: None,
         }
     }
 }

@@ -153,10 +153,14 @@ fn estimate_photo<'a>(
     what: &str,
 ) -> Photo<'a> {
     let full = [0.0, 0.0, f64::from(k.width), f64::from(k.height)];
+    // Masks the runner found in an image sent alone: which pipe, and why.
+    let segmented = (record.segmented.as_ref()).map_or(String::new(), |m| {
+        format!("; masks from the runner's segmenter, {}", m.note)
+    });
     let Some(e) = &record.estimate else {
         return Photo {
             src: &record.images[0],
-            caption: format!("{what}: no estimate"),
+            caption: format!("{what}: no estimate{segmented}"),
             crop: full,
             overlay: String::new(),
         };
@@ -186,7 +190,7 @@ fn estimate_photo<'a>(
     Photo {
         src: &record.images[0],
         caption: format!(
-            "{what}: estimated rim (yellow), opening centre and axis to the bottom (cyan), confidence {:.2}",
+            "{what}: estimated rim (yellow), opening centre and axis to the bottom (cyan), confidence {:.2}{segmented}",
             e.confidence
         ),
         crop,

@@ -32,6 +32,9 @@ pub enum MaskSource {
     /// The learned segmenter's (`perception.segmenter`) on the rendered image; each pipe it
     /// finds is given to the target whose rendered opening it overlaps most.
     Segmenter,
+    /// None: the image alone, as a real camera gives. The runner segments it with
+    /// `perception.segmenter` and tells the pipes apart by each target's `expected` opening.
+    None,
 }
 
 impl MaskSource {

@@ -40,6 +40,8 @@ pub struct SimCamera {
     /// The learned segmenter whose masks replace the renderer's (`execution.masks:
     /// segmenter`).
     pub segmenter: Option<Arc<Segmenter>>,
+    /// The image alone, no masks (`execution.masks: none`), as a real camera gives.
+    pub image_only: bool,
 }
 
 impl SimCamera {
@@ -72,6 +74,9 @@ impl SimCamera {
                 }
                 None => masks.push((t.id.clone(), body, opening)),
             }
+        }
+        if self.image_only {
+            masks.clear();
         }
         Capture {
             rgb,

@@ -87,6 +87,7 @@ impl SimCamera {
             segmenter: (mission.execution.masks == MaskSource::Segmenter)
                 .then(|| mission.segmenter.clone())
                 .flatten(),
+            image_only: mission.execution.masks == MaskSource::None,
         }
     }
 }

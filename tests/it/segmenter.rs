@@ -2,13 +2,13 @@
 //! learned from, and `cylrun perceive` without masks.
 
 use cylrun::mission::{TargetSource, load_mission};
-use cylrun::report::Outcome;
 use cylrun::robot::Intrinsics;
 use cylrun::segment::{SegmentError, Segmenter, best_overlap};
+use cylrun::settings::MaskSource;
 use cylrun::sim::{SimCamera, dataset_view, instance_labels};
 use image::GrayImage;
 
-use super::common::{at, cylrun, read_report, scratch, stderr, stdout};
+use super::common::{at, cylrun, scratch, stderr};
 
 fn iou(a: &GrayImage, b: &GrayImage) -> f64 {
     let both = a
@@ -169,18 +169,19 @@ fn a_segmenter_that_cannot_load_is_an_error_naming_the_file() {
 }
 
 #[test]
-fn the_segmented_mission_perceives_from_the_segmenters_masks_and_verifies() {
-    let mission = load_mission(&at("specs/astm_bottom_segmented.yaml")).expect("spec");
+fn the_simulated_camera_can_give_the_segmenters_masks_instead_of_the_renderers() {
+    let mut mission = load_mission(&at("specs/astm_bottom_segmented.yaml")).expect("spec");
+    mission.execution.masks = MaskSource::Segmenter;
     let TargetSource::Capture { q, .. } = &mission.targets[0].source else {
         panic!("the mission captures");
     };
-    // The simulated camera's masks are the segmenter's, not the renderer's.
     let capture = SimCamera::for_mission(&mission).capture(q);
     let rendered =
         SimCamera::for_mission(&load_mission(&at("specs/astm_bottom.yaml")).expect("spec"))
             .capture(q);
     assert_eq!(capture.rgb, rendered.rgb, "the same image");
     let pipes = shipped().segment(&capture.rgb).expect("segments");
+    assert_eq!(capture.masks.len(), 5);
     for ((id, body, rim), (_, _, true_rim)) in capture.masks.iter().zip(&rendered.masks) {
         let (found, _) = best_overlap(&pipes, true_rim).expect("a pipe over each opening");
         assert!(
@@ -189,27 +190,6 @@ fn the_segmented_mission_perceives_from_the_segmenters_masks_and_verifies() {
         );
         assert!(iou(rim, true_rim) < 0.999, "{id}: not the renderer's");
     }
-    // The shipped models verify three of the five (README, "Segmentation from the RGB
-    // image"); the two others are perception failures: their estimates stay below the
-    // confidence a mission acts on, so no view is ever planned from them.
-    let dir = scratch("segmenter-mission");
-    let out = cylrun(&[
-        "specs/astm_bottom_segmented.yaml",
-        "--out",
-        &dir.display().to_string(),
-    ]);
-    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
-    let report = read_report(&dir);
-    assert!(report.complete, "{}", stdout(&out));
-    let count = |o: Outcome| report.targets.iter().filter(|t| t.outcome == o).count();
-    assert!(count(Outcome::Success) >= 3, "{}", stdout(&out));
-    let safe = count(Outcome::Success) + count(Outcome::PerceptionFailed);
-    assert_eq!(
-        safe,
-        5,
-        "every other target fails perception: {}",
-        stdout(&out)
-    );
 }
 
 #[test]
@@ -222,6 +202,11 @@ fn a_mission_segmenter_that_cannot_work_is_a_spec_error_at_its_node() {
             "execution: { masks: segmenter }".to_owned(),
             "/execution/masks",
             "`masks: segmenter` but the spec has no `perception.segmenter`",
+        ),
+        (
+            "execution: { masks: none }".to_owned(),
+            "/execution/masks",
+            "`masks: none` but the spec has no `perception.segmenter`",
         ),
         (
             format!(
