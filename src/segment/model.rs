@@ -123,7 +123,7 @@ impl Model {
                 Ok(fact.shape.iter().map(|d| d.to_usize().ok()).collect())
             })
             .collect::<Result<Vec<Vec<Option<usize>>>, _>>()?;
-        if let Err(wanted) = check_outputs(&settings.output, &produced) {
+        if let Some(wanted) = misfit(&settings.output, &produced) {
             let model = produced.iter().map(|d| shape(d)).collect::<Vec<_>>();
             return Err(mismatch("output", model.join(" and "), wanted));
         }
@@ -173,7 +173,7 @@ impl Model {
 }
 
 /// The outputs `layout` needs, for people, when the model's (`produced`) are not those.
-fn check_outputs(layout: &OutputLayout, produced: &[Vec<Option<usize>>]) -> Result<(), String> {
+fn misfit(layout: &OutputLayout, produced: &[Vec<Option<usize>>]) -> Option<String> {
     let positive = |d: &Option<usize>| d.is_some_and(|d| d > 0);
     match *layout {
         OutputLayout::Logits { classes, .. } => {
@@ -183,8 +183,7 @@ fn check_outputs(layout: &OutputLayout, produced: &[Vec<Option<usize>>]) -> Resu
                     && d[1] == Some(classes as usize)
                     && d[2..].iter().all(positive)
             });
-            fits.then_some(())
-                .ok_or_else(|| format!("1×{classes}×h×w (the logits of {classes} classes)"))
+            (!fits).then(|| format!("1×{classes}×h×w (the logits of {classes} classes)"))
         }
         OutputLayout::Yolov8Seg { classes, .. } => {
             let fits = match produced {
@@ -200,7 +199,7 @@ fn check_outputs(layout: &OutputLayout, produced: &[Vec<Option<usize>>]) -> Resu
                 }
                 _ => false,
             };
-            fits.then_some(()).ok_or_else(|| {
+            (!fits).then(|| {
                 format!(
                     "1×(4+{classes}+M)×N and 1×M×h×w (YOLOv8-seg's candidates of {classes} classes \
                      with M mask coefficients, and its M prototypes)"

@@ -127,6 +127,11 @@ fn an_expected_opening_that_cannot_be_used_is_a_spec_error_at_its_node() {
             "the tolerance",
         ),
     ];
+    let text = std::fs::read_to_string(at("specs/astm_bottom_segmented.yaml")).expect("spec");
+    let line = 1
+        + (text.lines())
+            .position(|l| l.contains("expected: {"))
+            .expect("an expected opening");
     for (i, (expected, pointer, wanted)) in cases.iter().enumerate() {
         let spec = edited_spec(&format!("image-only-bad{i}"), |text| {
             text.replace("{ frame: world, opening: [0.55, -0.22, 0.17] }", expected)
@@ -136,7 +141,7 @@ fn an_expected_opening_that_cannot_be_used_is_a_spec_error_at_its_node() {
         let errors: serde_json::Value = serde_json::from_slice(&out.stderr).expect("JSON errors");
         let error = &errors[0];
         assert_eq!(error["pointer"], *pointer, "case {i}: {error}");
-        assert_eq!(error["line"], 48, "case {i}: {error}");
+        assert_eq!(error["line"], line, "case {i}: {error}");
         let message = error["message"].as_str().expect("a message");
         assert!(message.contains(wanted), "case {i}: {message}");
     }
