@@ -181,6 +181,16 @@ fn settings(dir: &Path, body_classes: &[([f32; 3], f32)]) -> SegmenterSettings {
     }
 }
 
+/// The message of an error that must be an output shape mismatch.
+pub(super) fn output_misfit(error: SegmentError) -> String {
+    let message = error.to_string();
+    assert!(
+        matches!(error, SegmentError::Shape { what: "output", .. }),
+        "{message}"
+    );
+    message
+}
+
 const RED_OVER_BLUE: ([f32; 3], f32) = ([10.0, 0.0, -10.0], -2.0);
 
 #[test]
@@ -257,11 +267,7 @@ fn a_model_whose_shapes_disagree_with_its_settings_is_an_error_naming_both() {
         class: 1,
     };
     let error = Segmenter::load(&wrong_classes, Path::new("/")).expect_err("an error");
-    let message = error.to_string();
-    assert!(
-        matches!(error, SegmentError::Shape { what: "output", .. }),
-        "{message}"
-    );
+    let message = output_misfit(error);
     assert!(
         message.contains("1×2×60×80") && message.contains("3 classes"),
         "{message}"

@@ -9,8 +9,8 @@
 use std::path::{Path, PathBuf};
 
 use super::common::scratch;
-use super::segment::{ints, iou, tensor, value};
-use cylrun::segment::{Model, SegmentError, Segmenter};
+use super::segment::{ints, iou, output_misfit, tensor, value};
+use cylrun::segment::{Model, Segmenter};
 use cylrun::settings::{ModelSettings, OutputLayout, Resize, SegmenterSettings};
 use image::{Rgb, RgbImage};
 use prost::Message;
@@ -194,17 +194,12 @@ fn a_yolov8_seg_model_of_other_classes_is_an_error_naming_both_layouts() {
         score_min: 0.25,
         nms_iou: 0.7,
     };
-    let error = Model::load(&three, Path::new("/")).expect_err("an error");
-    let message = error.to_string();
-    assert!(
-        matches!(error, SegmentError::Shape { what: "output", .. }),
-        "{message}"
-    );
+    let message = output_misfit(Model::load(&three, Path::new("/")).expect_err("an error"));
     assert!(
         message.contains("1×10×6 and 1×4×80×80") && message.contains("1×(4+3+M)×N"),
         "{message}"
     );
-    // A logits model read as YOLOv8-seg: one output, not two.
+    // The YOLOv8-seg graph read as logits: its first output is not [1, C, h, w].
     let mut logits = yolo(&write_yolo(&dir), 0);
     logits.output = OutputLayout::Logits {
         classes: 2,
