@@ -245,7 +245,7 @@ def validate(folder, out):
     import onnxruntime
 
     sessions = {n: onnxruntime.InferenceSession(str(out / f"{n}.onnx")) for n in ["body", "opening"]}
-    run = lambda name, x: sessions[name].run(None, {"image": x})[0]  # noqa: E731
+    run = lambda name, x: sessions[name].run(None, {"image": x})  # noqa: E731
     s = settings()
     body_iou, opening_iou, times = [], [], []
     for _, rgb, body, opening in load(folder):

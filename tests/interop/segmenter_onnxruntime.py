@@ -40,7 +40,7 @@ def main():
         name: onnxruntime.InferenceSession(os.path.join(MODELS, settings[name]["path"]), providers=["CPUExecutionProvider"])
         for name in ["body", "opening"]
     }
-    run = lambda name, x: sessions[name].run(None, {sessions[name].get_inputs()[0].name: x})[0]  # noqa: E731
+    run = lambda name, x: sessions[name].run(None, {sessions[name].get_inputs()[0].name: x})  # noqa: E731
     compared, worst = 0, 0.0
     for index in range(VIEWS):
         name = f"{index:05}"
