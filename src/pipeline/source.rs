@@ -292,7 +292,8 @@ impl ImageFolder {
 }
 
 /// A target perceived from a capture; its images go to `folder`. A `prior` estimate (a second
-/// look) lets the axis come from the bottom circle.
+/// look) lets the axis come from the bottom circle. `matched` is how the runner found the
+/// target's pipe when the platform sent the image alone (recorded, and the reason when none).
 pub fn from_capture(
     mission: &Mission,
     task: &TargetTask,
