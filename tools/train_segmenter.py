@@ -276,6 +276,13 @@ def model_card(out):
         f"| `{name}.onnx` | 1×3×{n['input'][0]}×{n['input'][1]} | 1×2×{n['input'][0] // 2}×{n['input'][1] // 2} | {n['parameters']:,} | {n['train_s']} s |"
         for name, n in nets.items()
     )
+    fixture = card.get("fixture")
+    fixture_note = (
+        f"\n  ({card['images'] - fixture['views']} random fixtures, and {fixture['views']} views of `{fixture['spec']}`'s own fixture\n"
+        f"  from random viewpoints, `--fixture --seed {fixture['seed']}`: the models have seen that fixture, not from\n"
+        f"  the mission's postures)"
+        if fixture else ""
+    )
     (out / "README.md").write_text(f"""# cylrun's segmentation models (model card)
 
 Two networks for cylrun's two-stage segmenter (README, "Segmentation from the RGB image"):
@@ -292,7 +299,7 @@ takes; a mission names the models in `perception.segmenter`.
   reduction, ×2 nearest upsampling concatenated with the first layer, a 3×3 convolution and
   1×1 logits at half the input's resolution. ONNX opset 13, float32.
 - **Input:** RGB resized by bilinear sampling at pixel centres, values / 255 (mean 0, std 1).
-- **Training data:** {card['images']} views rendered by `cylrun render --dataset {card['images']} --seed {card['seed']}`
+- **Training data:** {card['images']} views rendered by `cylrun render --dataset … --seed {card['seed']}`{fixture_note}
   (random fixtures of 1–5 pipes, boards, tables, walls, distractors and occluders, random
   camera distance, angle and roll, random light; the simulated D435i colour stream's noise
   and sRGB response), {card['opening_crops']} opening crops from them (each pipe's true box, and
@@ -308,7 +315,7 @@ takes; a mission names the models in `perception.segmenter`.
 - **Limits:** trained on renders only, never on a real camera's images; pipes of one look
   (grey, a white end face); it does not say which pipe is which target.
 
-Reproduce: `target/train-venv/bin/python tools/train_segmenter.py --out models` (README,
+Reproduce: `target/train-venv/bin/python tools/train_segmenter.py{card.get('arguments', '')} --out models` (README,
 "Retraining the segmenter").
 """)
 
@@ -320,6 +327,9 @@ def main():
     parser.add_argument("--cylrun", default="target/release/cylrun")
     parser.add_argument("--views", type=int, default=600, help="views to render for training")
     parser.add_argument("--seed", type=int, default=1, help="seed of the rendered training set")
+    parser.add_argument("--fixture", type=pathlib.Path, help="a spec whose own fixture to render too (render --fixture)")
+    parser.add_argument("--fixture-views", type=int, default=300)
+    parser.add_argument("--fixture-seed", type=int, default=11)
     parser.add_argument("--steps", type=int, default=4000)
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("models"))
     parser.add_argument("--card", action="store_true", help="only write the model card from training.json")
@@ -331,6 +341,17 @@ def main():
     if args.data is None:
         args.data = work / f"train-{args.seed}"
         subprocess.run([args.cylrun, "render", "--dataset", str(args.views), "--seed", str(args.seed), "--out", str(args.data)], check=True)
+    if args.fixture is not None:
+        fixture = work / f"fixture-{args.fixture.stem}-{args.fixture_seed}"
+        subprocess.run([args.cylrun, "render", str(args.fixture), "--dataset", str(args.fixture_views), "--fixture",
+                        "--seed", str(args.fixture_seed), "--out", str(fixture)], check=True)
+        mixed = work / f"{args.data.name}+{fixture.name}"
+        for folder in ["images", "body", "opening"]:
+            (mixed / folder).mkdir(parents=True, exist_ok=True)
+            for prefix, source in [("", args.data), ("f", fixture)]:
+                for path in (source / folder).glob("*.png"):
+                    (mixed / folder / f"{prefix}{path.name}").write_bytes(path.read_bytes())
+        args.data = mixed
     if args.validation is None:
         args.validation = work / f"validation-{args.seed + 1000}"
         subprocess.run([args.cylrun, "render", "--dataset", "100", "--seed", str(args.seed + 1000), "--out", str(args.validation)], check=True)
@@ -340,6 +361,9 @@ def main():
     args.out.mkdir(parents=True, exist_ok=True)
     card = {"training_set": str(args.data), "seed": args.seed, "images": len(body_data[0]),
             "opening_crops": len(opening_data[0]), "steps": args.steps, "networks": {}}
+    if args.fixture is not None:
+        card["fixture"] = {"spec": str(args.fixture), "views": args.fixture_views, "seed": args.fixture_seed}
+        card["arguments"] = f" --fixture {args.fixture}"
     for name, data, size, batch in [("body", body_data, BODY_INPUT, 12), ("opening", opening_data, OPENING_INPUT, 32)]:
         params, seconds = train(name, data, args.steps, batch, args.seed)
         export(params, size, args.out / f"{name}.onnx")

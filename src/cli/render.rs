@@ -9,7 +9,7 @@ use image::GrayImage;
 use super::{Exit, Failure};
 use crate::mission::load_mission;
 use crate::observe::camera_fk;
-use crate::sim::{dataset_view, instance_labels, scene_from_mission};
+use crate::sim::{dataset_view, fixture_view, instance_labels, scene_from_mission};
 
 /// Arguments of `cylrun render`.
 #[derive(Debug, Args)]
@@ -39,6 +39,10 @@ pub struct RenderArgs {
     /// mission's when a spec is given, a D435i colour stream otherwise.
     #[arg(long, requires = "dataset", conflicts_with = "spec")]
     pub camera: Option<PathBuf>,
+    /// With `--dataset` and a spec: views of the spec's own fixture (its targets' truths and
+    /// its scene) from random viewpoints, instead of random fixtures.
+    #[arg(long, requires_all = ["dataset", "spec"])]
+    pub fixture: bool,
 }
 
 /// Renders one view or a training set, as `args` say.
@@ -92,11 +96,24 @@ fn view(spec: &Path, target: &str, posture: &str, out: &Path) -> Result<Exit, Fa
 
 /// Renders `n` random views of the training set of `args.seed` into `args.out`.
 fn dataset(args: &RenderArgs, n: usize) -> Result<Exit, Failure> {
-    let k = match (&args.spec, &args.camera) {
-        (Some(spec), _) => load_mission(spec).map_err(Failure::spec)?.robot.intrinsics,
+    let mission = match &args.spec {
+        Some(spec) => Some(load_mission(spec).map_err(Failure::spec)?),
+        None => None,
+    };
+    let k = match (&mission, &args.camera) {
+        (Some(mission), _) => mission.robot.intrinsics,
         (None, Some(camera)) => super::perceive::read_camera(camera)?,
         (None, None) => crate::robot::Intrinsics::default(),
     };
+    let fixture = mission
+        .as_ref()
+        .filter(|_| args.fixture)
+        .map(|m| scene_from_mission(m, m.execution.rng_seed));
+    if fixture.as_ref().is_some_and(|f| f.tubes.is_empty()) {
+        return Err(Failure::Input(
+            "--fixture: the spec has no target with a `truth` to render".to_owned(),
+        ));
+    }
     let out = &args.out;
     for folder in ["images", "body", "opening"] {
         std::fs::create_dir_all(out.join(folder)).map_err(|e| Failure::write(out, e))?;
@@ -111,7 +128,12 @@ fn dataset(args: &RenderArgs, n: usize) -> Result<Exit, Failure> {
     let counter = super::progress::Counter::new(n as u64, "views");
     let mut pipes = 0;
     for index in 0..n {
-        let view = dataset_view(args.seed, index as u64);
+        let view = match &fixture {
+            Some(scene) => fixture_view(scene, args.seed, index as u64).ok_or_else(|| {
+                Failure::Input("--fixture: its openings face no common way".to_owned())
+            })?,
+            None => dataset_view(args.seed, index as u64),
+        };
         let rendered = view.scene.render(&view.camera, &k);
         let name = format!("{index:05}.png");
         let path = out.join("images").join(&name);

@@ -174,6 +174,21 @@ pub fn dataset_view(seed: u64, index: u64) -> DatasetView {
         off.sin() * around.cos(),
         off.sin() * around.sin(),
     );
+    let camera = aimed(&mut rng, look, from, distance);
+    DatasetView {
+        scene: lit(&mut rng, tubes, boxes),
+        camera,
+    }
+}
+
+/// A camera `distance` from `look` in the direction `from`, aimed within 15 % of the distance
+/// of it (in y and z), at any roll.
+fn aimed(
+    rng: &mut Xoshiro256PlusPlus,
+    look: Vector3<f64>,
+    from: Vector3<f64>,
+    distance: f64,
+) -> Iso {
     let aim = look
         + Vector3::new(
             0.0,
@@ -187,22 +202,69 @@ pub fn dataset_view(seed: u64, index: u64) -> DatasetView {
     let roll = rng.random_range(0.0..TAU);
     let x = e1 * roll.cos() + e2 * roll.sin();
     let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, z.cross(&x), z]));
+    Iso::from_parts(position.into(), rotation)
+}
+
+/// The scene of `tubes` and `boxes` under random light: the room light's position, the
+/// headlight's share, the noise seed.
+fn lit(rng: &mut Xoshiro256PlusPlus, tubes: Vec<RenderTube>, boxes: Vec<RenderBox>) -> RenderScene {
     let light = Vector3::new(
         rng.random_range(-0.8..=-0.1),
         rng.random_range(-0.6..=0.6),
         rng.random_range(0.2..=1.2),
     );
-    DatasetView {
-        scene: RenderScene {
-            tubes,
-            boxes,
-            light,
-            headlight: rng.random_range(0.0..=0.8),
-            seed: rng.random(),
-            every_ray: false,
-        },
-        camera: Iso::from_parts(position.into(), rotation),
+    RenderScene {
+        tubes,
+        boxes,
+        light,
+        headlight: rng.random_range(0.0..=0.8),
+        seed: rng.random(),
+        every_ray: false,
     }
+}
+
+/// View `index` of the set of `seed` of a given fixture (a mission's scene: `cylrun render
+/// --dataset N --fixture`), for training a segmenter on the fixture it will see: the camera
+/// close to one opening (half the views, 0.14–0.35 m) or back from the fixture (0.35–0.9 m),
+/// within 55° of the direction the openings face on average, never more than 5 cm below the
+/// lowest opening, at any roll, under random light. `None` without a tube.
+pub fn fixture_view(fixture: &RenderScene, seed: u64, index: u64) -> Option<DatasetView> {
+    let mut rng =
+        Xoshiro256PlusPlus::seed_from_u64(seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    let openings: Vec<Vector3<f64>> = (fixture.tubes.iter())
+        .map(|t| t.base_from_tube.translation.vector)
+        .collect();
+    let facing: Vector3<f64> = (fixture.tubes.iter())
+        .map(|t| -(t.base_from_tube.rotation * Vector3::z()))
+        .sum();
+    let normal = facing.try_normalize(1e-9)?;
+    let lowest = openings.iter().map(|o| o.z).fold(f64::INFINITY, f64::min);
+    let close = rng.random_bool(0.5);
+    let look = if close || rng.random_bool(0.5) {
+        openings[rng.random_range(0..openings.len())]
+    } else {
+        openings.iter().sum::<Vector3<f64>>() / openings.len() as f64
+    };
+    let distance = if close {
+        rng.random_range(0.14..=0.35)
+    } else {
+        rng.random_range(0.35..=0.9)
+    };
+    let (e1, e2) = orthonormal_pair(&normal);
+    let mut from = normal;
+    for _ in 0..20 {
+        let off = rng.random_range(0.0..=55f64.to_radians());
+        let around = rng.random_range(0.0..TAU);
+        from = normal * off.cos() + (e1 * around.cos() + e2 * around.sin()) * off.sin();
+        if (look + from * distance).z >= lowest - 0.05 {
+            break;
+        }
+    }
+    let camera = aimed(&mut rng, look, from, distance);
+    Some(DatasetView {
+        scene: lit(&mut rng, fixture.tubes.clone(), fixture.boxes.clone()),
+        camera,
+    })
 }
 
 /// The labels of a rendered view: each pixel holds the 1-based index of the tube whose body

@@ -12,7 +12,7 @@ mod render;
 mod scene;
 
 pub use arm::{SimCamera, SimulatedArm};
-pub use dataset::{DatasetView, dataset_view, instance_labels};
+pub use dataset::{DatasetView, dataset_view, fixture_view, instance_labels};
 pub use faults::{Degradation, degrade};
 pub use render::{GroundTruth, RenderBox, RenderScene, RenderTube, Rendered};
 pub use scene::scene_from_mission;

@@ -64,10 +64,10 @@ fn a_mission_from_images_alone_segments_them_and_tells_the_pipes_apart() {
     pipes.sort_unstable();
     assert_eq!(pipes, [1, 2, 3, 4, 5], "one pipe per target");
     // As from the simulated camera's segmenter masks (README, "Segmentation from the RGB
-    // image"): at least three verified, the others perception failures, never a view planned
-    // from an estimate below the confidence threshold.
+    // image"): four verified, the other a perception failure, never a view planned from an
+    // estimate below the confidence threshold.
     let count = |o: Outcome| report.targets.iter().filter(|t| t.outcome == o).count();
-    assert!(count(Outcome::Success) >= 3, "{printed}");
+    assert!(count(Outcome::Success) >= 4, "{printed}");
     assert_eq!(
         count(Outcome::Success) + count(Outcome::PerceptionFailed),
         5,

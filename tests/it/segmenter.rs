@@ -5,7 +5,7 @@ use cylrun::mission::{TargetSource, load_mission};
 use cylrun::robot::Intrinsics;
 use cylrun::segment::{SegmentError, Segmenter, best_overlap};
 use cylrun::settings::MaskSource;
-use cylrun::sim::{SimCamera, dataset_view, instance_labels};
+use cylrun::sim::{SimCamera, dataset_view, fixture_view, instance_labels, scene_from_mission};
 use image::GrayImage;
 
 use super::common::{at, cylrun, scratch, stderr};
@@ -56,6 +56,30 @@ fn the_training_set_is_seeded_and_labels_every_pipe_in_view() {
 }
 
 #[test]
+fn fixture_views_show_the_missions_own_pipes_from_random_viewpoints() {
+    let mission = load_mission(&at("specs/astm_bottom.yaml")).expect("spec");
+    let fixture = scene_from_mission(&mission, 1);
+    let view = |i| fixture_view(&fixture, 3, i).expect("the fixture has pipes");
+    let (a, b) = (view(7), view(7));
+    assert_eq!((&a.scene, a.camera), (&b.scene, b.camera), "seeded");
+    assert_ne!(view(8).camera, a.camera);
+    assert_eq!(a.scene.tubes, fixture.tubes, "the fixture's own pipes");
+    let lowest = (fixture.tubes.iter())
+        .map(|t| t.base_from_tube.translation.vector.z)
+        .fold(f64::INFINITY, f64::min);
+    let k = Intrinsics::default();
+    let mut seen = 0;
+    for index in 0..8 {
+        let view = view(index);
+        assert!(view.camera.translation.vector.z >= lowest - 0.05 - 1e-9);
+        let rendered = view.scene.render(&view.camera, &k);
+        let (_, opening) = instance_labels(&rendered);
+        seen += usize::from(opening.pixels().any(|p| p[0] > 0));
+    }
+    assert!(seen >= 7, "{seen} of 8 views show an opening");
+}
+
+#[test]
 fn the_shipped_segmenter_finds_the_five_astm_pipes_in_the_survey() {
     let mission = load_mission(&at("specs/astm_bottom.yaml")).expect("spec");
     let TargetSource::Capture { q, .. } = &mission.targets[0].source else {
@@ -64,7 +88,7 @@ fn the_shipped_segmenter_finds_the_five_astm_pipes_in_the_survey() {
     let capture = SimCamera::for_mission(&mission).capture(q);
     let pipes = shipped().segment(&capture.rgb).expect("segments");
     assert_eq!(pipes.len(), 5, "one instance per pipe");
-    // Measured: openings 0.98, 0.47, 0.95, 0.98, 0.97; bodies 0.86, 0.53, 0.69, 0.79, 0.87
+    // Measured: openings 0.98, 0.77, 0.98, 0.98, 0.98; bodies 0.74, 0.72, 0.88, 0.90, 0.84
     // (pipe_2, tilted 20° with its opening looking down, is the weak one).
     let scores: Vec<(f64, f64)> = (capture.masks.iter())
         .map(|(_, body, rim)| {
