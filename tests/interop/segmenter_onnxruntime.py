@@ -16,11 +16,10 @@ import os
 import subprocess
 import sys
 
-import numpy as np
 import onnxruntime
-from PIL import Image
 
 from checks import check
+from segment_compare import compare
 
 CYLRUN, OUT = sys.argv[1], sys.argv[2]
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -41,32 +40,8 @@ def main():
         for name in ["body", "opening"]
     }
     run = lambda name, x: sessions[name].run(None, {sessions[name].get_inputs()[0].name: x})  # noqa: E731
-    compared, worst = 0, 0.0
-    for index in range(VIEWS):
-        name = f"{index:05}"
-        image = os.path.join(views, "images", f"{name}.png")
-        debug = os.path.join(OUT, name)
-        # Perception may fail on a view (no pipe, a rim cut off): the masks are written first.
-        subprocess.run(
-            [CYLRUN, "perceive", "--image", image, "--camera", os.path.join(views, "camera.json"),
-             "--diameter", "50mm", "--segmenter", os.path.join(MODELS, "segmenter.json"), "--debug", debug],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )
-        with open(os.path.join(debug, "segment", "pipes.json")) as f:
-            tract_pipes = json.load(f)
-        rgb = np.asarray(Image.open(image).convert("RGB"))
-        pipes = ref.segment(rgb, settings, run)
-        check(len(pipes) == len(tract_pipes), f"view {name}: {len(pipes)} pipe(s) in both runtimes")
-        for i, (body, opening, roi) in enumerate(pipes, start=1):
-            r = tract_pipes[i - 1]["roi"]
-            check((r["x"], r["y"], r["width"], r["height"]) == roi, f"view {name} pipe {i}: the same region {roi}")
-            for what, mine in [("body", body), ("opening", opening)]:
-                theirs = np.asarray(Image.open(os.path.join(debug, "segment", f"{what}_{i}.png"))) > 0
-                differ = int((mine != theirs).sum())
-                share = differ / max(int(mine.sum()), 1)
-                worst = max(worst, share)
-                check(share <= 0.002, f"view {name} pipe {i} {what}: {differ} of {int(mine.sum())} px differ")
-                compared += 1
+    segmenter = os.path.join(MODELS, "segmenter.json")
+    _, compared, worst = compare(CYLRUN, OUT, views, VIEWS, segmenter, settings, run, ref)
     check(compared >= 10, f"{compared} masks compared (worst {100 * worst:.3f} % of a mask's pixels differ)")
 
 

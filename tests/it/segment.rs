@@ -89,28 +89,33 @@ fn write_model(
             ..Default::default()
         });
     }
+    let graph = GraphProto {
+        name: name.into(),
+        node,
+        initializer: vec![
+            tensor("w", &[c, 3, 1, 1], weights),
+            tensor("b", &[c], biases),
+        ],
+        input: vec![value("image", &input)],
+        output: vec![value("logits", &[Some(1), Some(c), None, None])],
+        ..Default::default()
+    };
+    write_graph(&dir.join(format!("{name}.onnx")), graph)
+}
+
+/// Writes `graph` as an ONNX model (IR 7, opset 13) to `path`.
+pub(super) fn write_graph(path: &Path, graph: GraphProto) -> PathBuf {
     let model = ModelProto {
         ir_version: 7,
         opset_import: vec![OperatorSetIdProto {
             domain: String::new(),
             version: 13,
         }],
-        graph: Some(GraphProto {
-            name: name.into(),
-            node,
-            initializer: vec![
-                tensor("w", &[c, 3, 1, 1], weights),
-                tensor("b", &[c], biases),
-            ],
-            input: vec![value("image", &input)],
-            output: vec![value("logits", &[Some(1), Some(c), None, None])],
-            ..Default::default()
-        }),
+        graph: Some(graph),
         ..Default::default()
     };
-    let path = dir.join(format!("{name}.onnx"));
-    std::fs::write(&path, model.encode_to_vec()).expect("the model is written");
-    path
+    std::fs::write(path, model.encode_to_vec()).expect("the model is written");
+    path.to_owned()
 }
 
 const GREY: Rgb<u8> = Rgb([128, 128, 128]);

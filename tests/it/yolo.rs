@@ -9,12 +9,11 @@
 use std::path::{Path, PathBuf};
 
 use super::common::scratch;
-use super::segment::{ints, iou, output_misfit, tensor, value};
+use super::segment::{ints, iou, output_misfit, tensor, value, write_graph};
 use cylrun::segment::{Model, Segmenter};
 use cylrun::settings::{ModelSettings, OutputLayout, Resize, SegmenterSettings};
 use image::{Rgb, RgbImage};
-use prost::Message;
-use tract_onnx::pb::{GraphProto, ModelProto, NodeProto, OperatorSetIdProto, attribute_proto};
+use tract_onnx::pb::{GraphProto, NodeProto, attribute_proto};
 
 const SIDE: i64 = 320;
 const COEFFICIENTS: usize = 4;
@@ -69,37 +68,27 @@ fn write_yolo(dir: &Path) -> PathBuf {
             ..Default::default()
         },
     ];
-    let model = ModelProto {
-        ir_version: 7,
-        opset_import: vec![OperatorSetIdProto {
-            domain: String::new(),
-            version: 13,
-        }],
-        graph: Some(GraphProto {
-            name: "yolov8_seg".into(),
-            node,
-            initializer: vec![
-                tensor("w", &[m, 3, 1, 1], weights),
-                tensor("b", &[m], biases),
-            ],
-            input: vec![value("image", &[Some(1), Some(3), Some(SIDE), Some(SIDE)])],
-            output: vec![
-                value(
-                    "output0",
-                    &[Some(1), Some(rows as i64), Some(CANDIDATES.len() as i64)],
-                ),
-                value(
-                    "output1",
-                    &[Some(1), Some(m), Some(SIDE / 4), Some(SIDE / 4)],
-                ),
-            ],
-            ..Default::default()
-        }),
+    let graph = GraphProto {
+        name: "yolov8_seg".into(),
+        node,
+        initializer: vec![
+            tensor("w", &[m, 3, 1, 1], weights),
+            tensor("b", &[m], biases),
+        ],
+        input: vec![value("image", &[Some(1), Some(3), Some(SIDE), Some(SIDE)])],
+        output: vec![
+            value(
+                "output0",
+                &[Some(1), Some(rows as i64), Some(CANDIDATES.len() as i64)],
+            ),
+            value(
+                "output1",
+                &[Some(1), Some(m), Some(SIDE / 4), Some(SIDE / 4)],
+            ),
+        ],
         ..Default::default()
     };
-    let path = dir.join("yolov8_seg.onnx");
-    std::fs::write(&path, model.encode_to_vec()).expect("the model is written");
-    path
+    write_graph(&dir.join("yolov8_seg.onnx"), graph)
 }
 
 fn yolo(path: &Path, class: u32) -> ModelSettings {
