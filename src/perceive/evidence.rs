@@ -36,6 +36,11 @@ pub struct Evidence {
     /// Fewer than `MIN_RIM_EDGES` edge points were found, and the opening mask's boundary
     /// stood in for the rim's edges: the confidence is halved.
     pub from_mask_boundary: bool,
+    /// The first fit lay on the wall's outer edge, or partly on it, and the lip was moved to
+    /// where both the lip's ring and the outer edge's hold edges (`perception.paired_rim`):
+    /// the confidence is at most [`MOVED_TO_PAIR_CONFIDENCE`].
+    #[serde(default)]
+    pub moved_to_pair: bool,
     /// How safely the circle-pose hypothesis was chosen: 1 when the two agree (within 5° and
     /// 5 mm), else a ramp of their relative score margin through ½ at 0.3.
     pub hypothesis_choice: f64,
@@ -45,6 +50,10 @@ pub struct Evidence {
 pub const MASK_DISAGREES_IOU: f64 = 0.8;
 /// A [`Evidence::mask_outside`] above this: the mask leaks beyond the rim.
 pub const LEAK_FRACTION: f64 = 0.08;
+/// The highest confidence of an estimate whose lip the paired rim moved: the mask and the first
+/// fit disagreed with the image, and on the benchmark's near-frontal views such a move was
+/// sometimes wrong while every other term looked sound.
+pub const MOVED_TO_PAIR_CONFIDENCE: f64 = 0.4;
 /// A [`Evidence::visible`] or [`Evidence::coverage`] below this: only part of the rim is seen.
 pub const PARTIAL_RIM: f64 = 0.6;
 
@@ -79,7 +88,10 @@ impl Evidence {
             ramp(self.visible, 0.5, 1.0),
             ramp(self.coverage, 0.1, 0.5),
         ];
-        let weakest = terms.into_iter().fold(1.0, f64::min);
+        let mut weakest = terms.into_iter().fold(1.0, f64::min);
+        if self.moved_to_pair {
+            weakest = weakest.min(MOVED_TO_PAIR_CONFIDENCE);
+        }
         if self.from_mask_boundary {
             0.5 * weakest
         } else {
@@ -124,6 +136,7 @@ impl Evidence {
             inner_face_step,
             wall_known: outer_over_inner > 1.0,
             from_mask_boundary: false,
+            moved_to_pair: false,
             hypothesis_choice: 1.0,
         }
     }
@@ -142,6 +155,11 @@ impl Evidence {
             warnings.push(format!(
                 "leak suspected: {:.0} % of the opening mask lies beyond the rim",
                 100.0 * self.mask_outside
+            ));
+        }
+        if self.moved_to_pair {
+            warnings.push(format!(
+                "the first rim fit lay on the wall's outer edge: the lip was moved to where both rings have edges (confidence at most {MOVED_TO_PAIR_CONFIDENCE})"
             ));
         }
         if self.visible < PARTIAL_RIM || self.coverage < PARTIAL_RIM {
@@ -172,6 +190,7 @@ mod tests {
             inner_face_step: 0.0,
             wall_known: true,
             from_mask_boundary: false,
+            moved_to_pair: false,
             hypothesis_choice: 1.0,
         }
     }
@@ -261,6 +280,12 @@ mod tests {
 
     #[test]
     fn warnings_name_what_is_wrong() {
+        let moved = Evidence {
+            moved_to_pair: true,
+            ..sound()
+        };
+        assert_eq!(moved.confidence(), MOVED_TO_PAIR_CONFIDENCE);
+        assert!(moved.warnings().iter().any(|w| w.contains("outer edge")));
         let leak = Evidence {
             mask_outside: 0.2,
             ..sound()

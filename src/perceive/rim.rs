@@ -9,8 +9,10 @@ use imageproc::morphology::{dilate, erode};
 use super::edges::{Luminance, subpixel, to_gray, unbend};
 use super::ellipse::{Conic, Ellipse, fit_ellipse};
 use super::evidence::Evidence;
+use super::leak::cut_leak;
 use super::lip::lip_of;
 use super::mask::{fill_holes, mask_stats, refine_mask, rim_band};
+use super::pair::lip_of_pair;
 use super::score::{Frame, Scorer};
 use crate::settings::PerceptionSettings;
 
@@ -120,8 +122,22 @@ fn find_rim_in(
 ) -> Option<Rim> {
     // An opening seen through its aperture is one filled region: holes in its mask are the
     // segmenter's, and their boundaries would put the bottom's edges in the band.
-    let refined = fill_holes(&refine_mask(mask, s.mask_cleanup_px));
-    let (cx, cy, area) = mask_stats(&refined);
+    let observed = fill_holes(&refine_mask(mask, s.mask_cleanup_px));
+    // Occlusion-aware: edges next to pixels outside the body are an occluder's (or a leak's),
+    // and a direction in which the opening mask itself ends at such pixels has its rim hidden.
+    let hidden = s.occlusion_aware.then(|| {
+        let b = fill_holes(&refine_mask(body, s.mask_cleanup_px));
+        GrayImage::from_fn(b.width(), b.height(), |x, y| {
+            Luma([255 - b.get_pixel(x, y).0[0]])
+        })
+    });
+    // A leak: the search follows the mask's own ellipse where the mask strays from it.
+    let cut = s
+        .cut_leaks
+        .then(|| cut_leak(&observed, hidden.as_ref()))
+        .flatten();
+    let refined = cut.as_ref().unwrap_or(&observed);
+    let (cx, cy, area) = mask_stats(refined);
     if area == 0 {
         return None;
     }
@@ -131,7 +147,7 @@ fn find_rim_in(
     } else {
         (0.06 * diameter).round().clamp(3.0, 12.0) as u8
     };
-    let band = rim_band(&refined, band_px);
+    let band = rim_band(refined, band_px);
     let gray = to_gray(image);
     let canny = imageproc::edges::canny(&gray, s.canny_low, s.canny_high.max(s.canny_low));
     let mut edges = GrayImage::new(gray.width(), gray.height());
@@ -148,19 +164,11 @@ fn find_rim_in(
     } else {
         (points, 0.0)
     };
-    // Occlusion-aware: edges next to pixels outside the body are an occluder's (or a leak's),
-    // and a direction in which the opening mask itself ends at such pixels has its rim hidden.
-    let hidden = s.occlusion_aware.then(|| {
-        let b = fill_holes(&refine_mask(body, s.mask_cleanup_px));
-        GrayImage::from_fn(b.width(), b.height(), |x, y| {
-            Luma([255 - b.get_pixel(x, y).0[0]])
-        })
-    });
     let mut skip = Vec::new();
     if let Some(hidden) = &hidden {
         all_points.retain(|&(x, y)| hidden.get_pixel(x as u32, y as u32).0[0] == 0);
         let touching = dilate(hidden, Norm::LInf, 1);
-        let filled = fill_holes(&refined);
+        let filled = fill_holes(refined);
         let inner = erode(&filled, Norm::LInf, 1);
         let cut: Vec<(f64, f64)> = filled
             .enumerate_pixels()
@@ -179,7 +187,7 @@ fn find_rim_in(
     // Without edges (a blurred image) the band's mask boundary still carries the rim.
     let from_mask_boundary = points.len() < MIN_RIM_EDGES;
     if from_mask_boundary {
-        let e = erode(&refined, Norm::LInf, 1);
+        let e = erode(refined, Norm::LInf, 1);
         for (x, y, p) in refined.enumerate_pixels() {
             if p.0[0] > 0 && e.get_pixel(x, y).0[0] == 0 {
                 edges.put_pixel(x, y, Luma([255]));
@@ -200,7 +208,7 @@ fn find_rim_in(
     }
     let scorer = Scorer {
         edges: &edges,
-        mask: &refined,
+        mask: refined,
         mask_area: area,
         points: &points,
         hidden: hidden.as_ref(),
@@ -254,6 +262,7 @@ fn find_rim_in(
         }
         None => (e, score),
     };
+    let mut moved_to_pair = false;
     let (ellipse, score) = if s.edge_refinements {
         let (e, score) = lip_of(
             &scorer,
@@ -266,6 +275,16 @@ fn find_rim_in(
         let e = if from_mask_boundary {
             e
         } else {
+            // Seen head-on, the bottom's and the inner wall's rings are concentric with the lip
+            // too, and the pair is ambiguous.
+            let e = if s.paired_rim && outer_over_inner > 1.0 && e.ratio() < s.near_frontal_ratio {
+                let located = crop_edges(&scorer, image, &canny);
+                let (lip, moved) = lip_of_pair(&scorer, &located, &e, outer_over_inner);
+                moved_to_pair = moved;
+                lip
+            } else {
+                e
+            };
             unbend(&e, width2_px2)
         };
         (e, score)
@@ -280,7 +299,22 @@ fn find_rim_in(
             .filter(|p| conic.sampson(p.0, p.1) < s.inlier_px)
             .collect()
     };
-    let evidence = Evidence::gather(&scorer, image, &ellipse, &on_ellipse, outer_over_inner);
+    // The evidence is against the mask as the segmenter gave it, leak and all.
+    let observed_scorer = Scorer {
+        mask: &observed,
+        mask_area: mask_stats(&observed).2,
+        ..scorer
+    };
+    let evidence = Evidence {
+        moved_to_pair,
+        ..Evidence::gather(
+            &observed_scorer,
+            image,
+            &ellipse,
+            &on_ellipse,
+            outer_over_inner,
+        )
+    };
     Some(Rim {
         evidence,
         ellipse,
@@ -291,6 +325,17 @@ fn find_rim_in(
         band_px,
         from_mask_boundary,
     })
+}
+
+/// Every Canny edge of the crop the image can show (not only the band's), to sub-pixel
+/// accuracy: the lip and the wall's outer edge wherever the mask is.
+fn crop_edges(scorer: &Scorer<'_>, image: &Luminance, canny: &GrayImage) -> Vec<(f64, f64)> {
+    let pixels: Vec<(f64, f64)> = canny
+        .enumerate_pixels()
+        .filter(|&(x, y, p)| p.0[0] > 0 && !scorer.is_hidden(f64::from(x), f64::from(y)))
+        .map(|(x, y, _)| (f64::from(x), f64::from(y)))
+        .collect();
+    subpixel(image, &pixels).points
 }
 
 #[cfg(test)]

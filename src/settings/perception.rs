@@ -91,6 +91,17 @@ pub struct PerceptionSettings {
     /// mask centre, and the refit on the inner lip when the outermost edges were the wall's
     /// outer boundary. Off, the rim's ellipse comes from §III-C's steps alone.
     pub edge_refinements: bool,
+    /// Beyond the paper, off by default: cut a leak off the opening mask before the rim band
+    /// is built (the mask within a pixel of its outline's robust ellipse where over 2 % of
+    /// the outline strays from it). It halves the leak benchmark's tail but widens the
+    /// combined faults' (README, "Fit the rim, not the mask").
+    pub cut_leaks: bool,
+    /// Beyond the paper, off by default: the lip and the wall's outer edge fitted as one
+    /// (concentric rings of the outer/inner ratio). Where the first fit's ellipse lies on the
+    /// outer edge, or partly on it (a dilated mask), the lip moves to the scale at which both
+    /// rings hold edges, and the confidence is capped. It shortens the combined faults' tail
+    /// but lengthens a few single faults' (README, "Fit the rim, not the mask").
+    pub paired_rim: bool,
     /// At a second look (beyond the paper), fit the axis from the bottom circle's image.
     pub bottom_axis: bool,
     /// Largest tilt of the bottom fit away from the prior axis, deg.
@@ -267,6 +278,8 @@ impl Default for PerceptionSettings {
             near_frontal_ratio: 0.97,
             occlusion_aware: true,
             edge_refinements: true,
+            cut_leaks: false,
+            paired_rim: false,
             bottom_axis: true,
             bottom_search_deg: 8.0,
             bottom_max_chamfer_px: 1.0,
