@@ -211,7 +211,6 @@ mod tests {
     use image::{GrayImage, Luma};
 
     use super::*;
-    use crate::perceive::score::Frame;
     use crate::settings::PerceptionSettings;
 
     /// A tube's end seen head-on: a dark cavity inside radius 20 px, the bright end face out to
@@ -252,22 +251,7 @@ mod tests {
         let mask = disk(mask_radius);
         let edges = GrayImage::new(100, 100);
         let s = PerceptionSettings::default();
-        let scorer = Scorer {
-            edges: &edges,
-            mask: &mask,
-            mask_area: 1,
-            points: &[],
-            hidden: None,
-            frame: Frame {
-                x0: 0,
-                y0: 0,
-                x1: 100,
-                y1: 100,
-                width: 100,
-                height: 100,
-            },
-            s: &s,
-        };
+        let scorer = Scorer::plain(&edges, &mask, &s);
         is_outer_edge(&scorer, &image, e, 1.2)
     }
 

@@ -22,8 +22,8 @@ const MASK_ERROR_PX: f64 = 3.0;
 /// Step of the scale search, px of the semi-major axis.
 const STEP_PX: f64 = 0.25;
 
-/// Where a point lies relative to an ellipse: its normalized radius (1 on the ellipse) and its
-/// angular bin.
+/// Where a point lies relative to an ellipse: its normalized radius (1 on the ellipse), its
+/// distance from the centre, px, and its angular bin.
 fn place(e: &Ellipse, p: (f64, f64)) -> (f64, f64, usize) {
     let (c, s) = (e.angle.cos(), e.angle.sin());
     let (dx, dy) = (p.0 - e.u, p.1 - e.v);
@@ -128,7 +128,6 @@ mod tests {
     use image::GrayImage;
 
     use super::*;
-    use crate::perceive::score::Frame;
     use crate::settings::PerceptionSettings;
 
     fn circle(radius: f64) -> Ellipse {
@@ -154,22 +153,7 @@ mod tests {
     fn lip(points: &[(f64, f64)], from: f64) -> (Ellipse, bool) {
         let (edges, mask) = (GrayImage::new(100, 100), GrayImage::new(100, 100));
         let s = PerceptionSettings::default();
-        let scorer = Scorer {
-            edges: &edges,
-            mask: &mask,
-            mask_area: 1,
-            points: &[],
-            hidden: None,
-            frame: Frame {
-                x0: 0,
-                y0: 0,
-                x1: 100,
-                y1: 100,
-                width: 100,
-                height: 100,
-            },
-            s: &s,
-        };
+        let scorer = Scorer::plain(&edges, &mask, &s);
         lip_of_pair(&scorer, points, &circle(from), 1.2)
     }
 

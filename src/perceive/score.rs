@@ -97,6 +97,34 @@ impl Parts {
 /// Fewer known ellipse samples than this fraction: the hypothesis is scored as unsupported.
 pub(super) const MIN_KNOWN: f64 = 1.0 / 3.0;
 
+#[cfg(test)]
+impl<'a> Scorer<'a> {
+    /// A scorer of the whole image `mask` covers, nothing hidden, no band points (for tests).
+    pub(super) fn plain(
+        edges: &'a GrayImage,
+        mask: &'a GrayImage,
+        s: &'a PerceptionSettings,
+    ) -> Self {
+        let (width, height) = mask.dimensions();
+        Self {
+            edges,
+            mask,
+            mask_area: 1,
+            points: &[],
+            hidden: None,
+            frame: Frame {
+                x0: 0,
+                y0: 0,
+                x1: width,
+                y1: height,
+                width,
+                height,
+            },
+            s,
+        }
+    }
+}
+
 impl Scorer<'_> {
     /// Whether crop pixel `(x, y)` is outside the body (the crop holds the whole body).
     pub(super) fn is_hidden(&self, x: f64, y: f64) -> bool {
