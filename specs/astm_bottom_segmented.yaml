@@ -11,10 +11,16 @@ platform: tabletop
 
 robot:
   start: stowed
+  # A retry posture: the camera level with the rail, 0.30 m in front of it, looking along +x.
+  # From the survey posture, high and far back, pipe 2 (its opening looking down) is seen at
+  # 43° from above and the segmenter cuts its lit lower wall off; from here it is seen at 21°.
+  postures:
+    front: [0.0, 1.52, -0.11, 0.0, -1.22, 0.0]
 
 # Each pipe is perceived (§III-C): the arm unfolds to the survey posture and captures one image
 # of the rail; every pipe is found in it (the simulated platform renders the scene; the runner
-# segments it). At each pipe's first view the camera looks
+# segments it). A target whose estimate is not confident enough is captured again from
+# `retry_postures`, in order. At each pipe's first view the camera looks
 # again from close (`second_look`, on by default) and the arm moves again if the closer
 # estimate needs it. `truth` is the simulation's: where the pipes really are. The camera
 # renders it and the report verifies every view against it, so perception error shows in the
@@ -45,7 +51,7 @@ scene:
 targets:
   - id: pipe_1                  # faces the robot's base, yawed 22°
     cavity: &astm { inner_diameter: 50 mm, outer_diameter: 60 mm, length: 55 mm }
-    source: { capture: { posture: survey, retry_postures: [observe],
+    source: { capture: { posture: survey, retry_postures: [front, observe],
                          expected: { frame: world, opening: [0.55, -0.22, 0.17] } } }
     truth:
       frame: world
@@ -56,12 +62,12 @@ targets:
       chart: { landolt: [{ gap: 6 mm, orientation: left, centre: [-7 mm, 0 mm] }, { gap: 2 mm, orientation: up_right, centre: [14 mm, 0 mm] }] }
   - id: pipe_2                  # faces the robot, tilted 20°: the opening looks down
     cavity: *astm
-    source: { capture: { posture: survey, retry_postures: [observe],
+    source: { capture: { posture: survey, retry_postures: [front, observe],
                          expected: { frame: world, opening: [0.55, -0.12, 0.21] } } }
     truth: { frame: world, opening: [0.5483, -0.12, 0.2112], axis: [0.9397, 0.0, 0.342] }
   - id: pipe_3                  # faces the robot straight on
     cavity: *astm
-    source: { capture: { posture: survey, retry_postures: [observe],
+    source: { capture: { posture: survey, retry_postures: [front, observe],
                          expected: { frame: world, opening: [0.55, 0.0, 0.17] } } }
     truth:
       frame: world
@@ -71,12 +77,12 @@ targets:
       chart: { landolt: [{ gap: 4 mm, orientation: up_left }, { gap: 2 mm, orientation: right }, { gap: 1 mm, orientation: down }] }
   - id: pipe_4                  # tilted 50°: the opening looks up toward the robot
     cavity: *astm
-    source: { capture: { posture: survey, retry_postures: [observe],
+    source: { capture: { posture: survey, retry_postures: [front, observe],
                          expected: { frame: world, opening: [0.56, 0.12, 0.16] } } }
     truth: { frame: world, opening: [0.5646, 0.12, 0.1621], axis: [0.6428, 0.0, -0.766] }
   - id: pipe_5                  # yawed 22° toward the base, tilted 30°
     cavity: *astm
-    source: { capture: { posture: survey, retry_postures: [observe],
+    source: { capture: { posture: survey, retry_postures: [front, observe],
                          expected: { frame: world, opening: [0.56, 0.22, 0.23] } } }
     truth: { frame: world, opening: [0.5558, 0.2223, 0.2275], axis: [0.8041, 0.3216, -0.5] }
 

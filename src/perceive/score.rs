@@ -66,7 +66,9 @@ impl Frame {
 /// The terms of a hypothesis's score.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Parts {
-    /// The fraction of the ellipse the image can show (not outside the body).
+    /// The fraction of the ellipse the image shows: not outside the body, or outside it where
+    /// the opening mask reaches it and an edge lies on it (the body mask missed the end face
+    /// there; an occluder hides the opening as well as the rim).
     pub(super) visible: f64,
     /// The fraction of its visible samples next to a band edge.
     pub(super) support: f64,
@@ -146,6 +148,11 @@ impl Scorer<'_> {
             && self.mask.get_pixel(px as u32, py as u32).0[0] > 0
     }
 
+    /// Whether the refined opening mask holds crop pixel `(x, y)` or one of its 8 neighbours.
+    fn touches_mask(&self, x: f64, y: f64) -> bool {
+        (-1..=1).any(|dy| (-1..=1).any(|dx| self.in_mask(x + f64::from(dx), y + f64::from(dy))))
+    }
+
     pub(super) fn near_edge(&self, x: f64, y: f64) -> bool {
         let (w, h) = (self.edges.width() as i64, self.edges.height() as i64);
         let (cx, cy) = (x.round() as i64, y.round() as i64);
@@ -174,11 +181,21 @@ impl Scorer<'_> {
     /// The score's terms, `None` when too little of the ellipse can be seen.
     pub(super) fn parts(&self, e: &Ellipse, conic: &Conic, own: &[(f64, f64)]) -> Option<Parts> {
         let samples = 72;
-        let known: Vec<(f64, f64)> = (0..samples)
-            .map(|k| e.point(std::f64::consts::TAU * f64::from(k) / f64::from(samples)))
-            .filter(|&(x, y)| !self.is_hidden(x, y))
-            .collect();
+        let mut known: Vec<(f64, f64)> = Vec::with_capacity(samples as usize);
+        let mut hidden: Vec<(f64, f64)> = Vec::new();
+        for k in 0..samples {
+            let (x, y) = e.point(std::f64::consts::TAU * f64::from(k) / f64::from(samples));
+            if self.is_hidden(x, y) {
+                hidden.push((x, y));
+            } else {
+                known.push((x, y));
+            }
+        }
         let known_fraction = known.len() as f64 / f64::from(samples);
+        let traced = hidden
+            .iter()
+            .filter(|&&(x, y)| self.touches_mask(x, y) && self.near_edge(x, y))
+            .count();
         if known_fraction < MIN_KNOWN {
             return None;
         }
@@ -220,7 +237,7 @@ impl Scorer<'_> {
             / own.len().max(1) as f64)
             .sqrt();
         Some(Parts {
-            visible: known_fraction,
+            visible: (known.len() + traced) as f64 / f64::from(samples),
             support,
             coverage,
             mask_iou: self.iou(e),
@@ -265,5 +282,55 @@ impl Scorer<'_> {
         }
         // Mask pixels outside the box count against the union too.
         inter as f64 / (union + self.mask_area - boxed).max(1) as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use image::{GrayImage, Luma};
+
+    use super::*;
+
+    /// A disc of radius 20 px at (40, 40): its mask, its rim's edge pixels, and what lies
+    /// outside the body — everything right of x = 45.
+    fn disc() -> (GrayImage, GrayImage, GrayImage) {
+        let r = |x: u32, y: u32| (f64::from(x) - 40.0).hypot(f64::from(y) - 40.0);
+        let mask = GrayImage::from_fn(80, 80, |x, y| Luma([if r(x, y) <= 20.0 { 255 } else { 0 }]));
+        let edges = GrayImage::from_fn(80, 80, |x, y| {
+            Luma([if (r(x, y) - 20.0).abs() < 0.8 { 255 } else { 0 }])
+        });
+        let hidden = GrayImage::from_fn(80, 80, |x, _| Luma([if x > 45 { 255 } else { 0 }]));
+        (mask, edges, hidden)
+    }
+
+    #[test]
+    fn a_rim_outside_the_body_mask_is_seen_where_the_opening_and_an_edge_reach_it() {
+        let s = PerceptionSettings::default();
+        let (mask, edges, hidden) = disc();
+        let e = Ellipse {
+            u: 40.0,
+            v: 40.0,
+            major: 40.0,
+            minor: 40.0,
+            angle: 0.0,
+        };
+        let visible = |mask: &GrayImage, edges: &GrayImage| {
+            let scorer = Scorer {
+                hidden: Some(&hidden),
+                ..Scorer::plain(edges, mask, &s)
+            };
+            scorer.parts(&e, &e.conic(), &[]).expect("parts").visible
+        };
+        // The body mask missed the end face: the opening and the rim's edges are all there.
+        assert!(visible(&mask, &edges) > 0.99);
+        // An occluder: the opening mask ends where the body does, the rim is hidden.
+        let occluded = GrayImage::from_fn(80, 80, |x, y| {
+            Luma([if x > 45 { 0 } else { mask.get_pixel(x, y).0[0] }])
+        });
+        let hidden_part = visible(&occluded, &edges);
+        assert!((0.5..0.75).contains(&hidden_part), "{hidden_part}");
+        // No edge on the rim: the body mask is all there is to go by.
+        let blank = GrayImage::new(80, 80);
+        assert!((visible(&mask, &blank) - hidden_part).abs() < 0.03);
     }
 }

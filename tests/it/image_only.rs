@@ -63,14 +63,25 @@ fn a_mission_from_images_alone_segments_them_and_tells_the_pipes_apart() {
     }
     pipes.sort_unstable();
     assert_eq!(pipes, [1, 2, 3, 4, 5], "one pipe per target");
-    // As from the simulated camera's segmenter masks (README, "Segmentation from the RGB
-    // image"): four verified, the other a perception failure, never a view planned from an
-    // estimate below the confidence threshold.
-    let count = |o: Outcome| report.targets.iter().filter(|t| t.outcome == o).count();
-    assert!(count(Outcome::Success) >= 4, "{printed}");
-    assert_eq!(
-        count(Outcome::Success) + count(Outcome::PerceptionFailed),
-        5,
+    // Every pipe verified. Pipe 2's opening looks down: from the survey posture, high and far
+    // back, its estimate is not confident and is set aside, and the retry from `front` (level
+    // with the rail) is the one the arm acts on (README, "Segmentation from the RGB image").
+    let verified = report
+        .targets
+        .iter()
+        .filter(|t| t.outcome == Outcome::Success);
+    assert_eq!(verified.count(), 5, "{printed}");
+    let pipe_2 = report
+        .targets
+        .iter()
+        .find(|t| t.id == "pipe_2")
+        .expect("pipe_2");
+    let kept = pipe_2.perception.as_ref().expect("an estimate");
+    assert_eq!(kept.posture, "front", "{printed}");
+    let confidence = |p: &PerceptionRecord| p.estimate.as_ref().map(|e| e.confidence);
+    assert!(confidence(kept) >= Some(0.5), "{printed}");
+    assert!(
+        confidence(survey(&report, "pipe_2")) < Some(0.5),
         "{printed}"
     );
 }
