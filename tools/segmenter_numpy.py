@@ -106,6 +106,8 @@ def yolo_instances(candidates, prototypes, output):
     non_max_suppression with one label per candidate, then process_mask)."""
     c = candidates[0].astype(np.float32)
     classes, m = output["classes"], prototypes.shape[1]
+    if c.shape[0] != 4 + classes + m:  # the candidates first, as some end-to-end exports give them
+        c = c.T
     scores = c[4:4 + classes]
     best = np.argmax(scores, axis=0)
     score = scores[best, np.arange(c.shape[1])]

@@ -194,15 +194,17 @@ fn misfit(layout: &OutputLayout, produced: &[Vec<Option<usize>>]) -> Option<Stri
                         && prototypes[1..].iter().all(positive)
                         && candidates.len() == 3
                         && candidates[0] == Some(1)
-                        && candidates[1] == Some(4 + classes as usize + m)
-                        && positive(&candidates[2])
+                        && [(1, 2), (2, 1)].iter().any(|&(rows, n)| {
+                            candidates[rows] == Some(4 + classes as usize + m)
+                                && positive(&candidates[n])
+                        })
                 }
                 _ => false,
             };
             (!fits).then(|| {
                 format!(
-                    "1×(4+{classes}+M)×N and 1×M×h×w (YOLOv8-seg's candidates of {classes} classes \
-                     with M mask coefficients, and its M prototypes)"
+                    "1×(4+{classes}+M)×N or 1×N×(4+{classes}+M), and 1×M×h×w (YOLOv8-seg's \
+                     candidates of {classes} classes with M mask coefficients, and its M prototypes)"
                 )
             })
         }

@@ -31,8 +31,10 @@ fn iou(a: &[f32; 4], b: &[f32; 4]) -> f32 {
 /// The instances of `layout`'s class in the output: each one's box (input px) and the
 /// probability of its mask on the prototypes' grid, the most confident first.
 ///
-/// `candidates` is `[1, 4 + classes + M, N]`, `prototypes` `[1, M, h, w]`; the model was
-/// checked to give these when it was loaded.
+/// `candidates` is `[1, 4 + classes + M, N]` (Ultralytics' export) or `[1, N, 4 + classes + M]`
+/// (the candidates first, as some end-to-end exports give them), `prototypes` `[1, M, h, w]`;
+/// the model was checked to give these when it was loaded. When N = 4 + classes + M, the
+/// first is meant.
 pub(super) fn instances(
     layout: &OutputLayout,
     candidates: ArrayViewD<f32>,
@@ -48,8 +50,16 @@ pub(super) fn instances(
         return Vec::new();
     };
     let classes = classes as usize;
-    let n = candidates.shape()[2];
-    let at = |row: usize, i: usize| candidates[[0, row, i]];
+    let rows = 4 + classes + prototypes.shape()[1];
+    let by_row = candidates.shape()[1] == rows;
+    let n = candidates.shape()[if by_row { 2 } else { 1 }];
+    let at = |row: usize, i: usize| {
+        if by_row {
+            candidates[[0, row, i]]
+        } else {
+            candidates[[0, i, row]]
+        }
+    };
     let mut kept: Vec<Candidate> = (0..n)
         .filter_map(|i| {
             let scores = (0..classes).map(|c| (c, at(4 + c, i)));

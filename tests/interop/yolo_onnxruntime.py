@@ -12,7 +12,8 @@ of two classes, overlapping boxes that NMS must suppress. It serves as both stag
 as the body model on the whole image, class 1 as the opening model on each region (whose
 odd sizes letterbox with uneven padding). Rendered views (`cylrun render --dataset`) are
 segmented by `cylrun perceive --debug` and by numpy + onnxruntime; per view: the same pipes,
-regions and masks up to pixels within float rounding of the threshold (0.2 %).
+regions and masks up to pixels within float rounding of the threshold (0.2 %). Then again
+with the candidates first, [1, N, 4 + 2 + 4], as some end-to-end exports give them.
 """
 
 import json
@@ -54,20 +55,23 @@ def candidates(rng):
     return table[None]
 
 
-def write_graph(path):
+def write_graph(path, candidates_first):
     rng = np.random.default_rng(SEED)
+    table = candidates(rng)
+    if candidates_first:
+        table = table.transpose(0, 2, 1).copy()
     # Prototypes: 5 − 10 (R+G+B)/3, 10 (R − B), 10 (B − R), 1.
     w = np.array([[-10 / 3] * 3, [10, 0, -10], [-10, 0, 10], [0, 0, 0]], np.float32).reshape(M, 3, 1, 1)
     b = np.array([5, 0, 0, 1], np.float32)
     nodes = [
         helper.make_node("AveragePool", ["images"], ["pooled"], kernel_shape=[4, 4], strides=[4, 4]),
         helper.make_node("Conv", ["pooled", "w", "b"], ["output1"]),
-        helper.make_node("Constant", [], ["output0"], value=numpy_helper.from_array(candidates(rng), "table")),
+        helper.make_node("Constant", [], ["output0"], value=numpy_helper.from_array(table, "table")),
     ]
     graph = helper.make_graph(
         nodes, "yolov8_seg_layout",
         [helper.make_tensor_value_info("images", TensorProto.FLOAT, [1, 3, SIDE, SIDE])],
-        [helper.make_tensor_value_info("output0", TensorProto.FLOAT, [1, 4 + CLASSES + M, N]),
+        [helper.make_tensor_value_info("output0", TensorProto.FLOAT, list(table.shape)),
          helper.make_tensor_value_info("output1", TensorProto.FLOAT, [1, M, SIDE // 4, SIDE // 4])],
         [numpy_helper.from_array(w, "w"), numpy_helper.from_array(b, "b")],
     )
@@ -78,25 +82,27 @@ def write_graph(path):
 
 
 def main():
-    os.makedirs(OUT, exist_ok=True)
-    graph = os.path.join(OUT, "yolov8_seg.onnx")
-    write_graph(graph)
-    stage = lambda c: {  # noqa: E731
-        "path": "yolov8_seg.onnx", "input": [SIDE, SIDE], "mean": [0, 0, 0], "std": [1, 1, 1],
-        "resize": "letterbox", "threshold": 0.5,
-        "output": {"format": "yolov8_seg", "classes": CLASSES, "class": c, "score_min": 0.25, "nms_iou": 0.7},
-    }
-    settings = {"body": stage(0), "opening": stage(1), "min_area_px": 200, "roi_margin": 0.15}
-    with open(os.path.join(OUT, "segmenter.json"), "w") as f:
-        json.dump(settings, f)
-    session = onnxruntime.InferenceSession(graph, providers=["CPUExecutionProvider"])
-    run = lambda _, x: session.run(["output0", "output1"], {"images": x})  # noqa: E731
     views = os.path.join(OUT, "views")
     subprocess.run([CYLRUN, "render", "--dataset", str(VIEWS), "--seed", str(SEED), "--out", views], check=True)
-    segmenter = os.path.join(OUT, "segmenter.json")
-    pipes_seen, compared, worst = compare(CYLRUN, OUT, views, VIEWS, segmenter, settings, run, ref)
-    check(pipes_seen >= 8, f"{pipes_seen} instances over {VIEWS} views")
-    check(compared >= 16, f"{compared} masks compared (worst {100 * worst:.3f} % of a mask's pixels differ)")
+    for layout in ["ultralytics", "candidates_first"]:
+        out = os.path.join(OUT, layout)
+        os.makedirs(out, exist_ok=True)
+        graph = os.path.join(out, "yolov8_seg.onnx")
+        write_graph(graph, layout == "candidates_first")
+        stage = lambda c: {  # noqa: E731
+            "path": "yolov8_seg.onnx", "input": [SIDE, SIDE], "mean": [0, 0, 0], "std": [1, 1, 1],
+            "resize": "letterbox", "threshold": 0.5,
+            "output": {"format": "yolov8_seg", "classes": CLASSES, "class": c, "score_min": 0.25, "nms_iou": 0.7},
+        }
+        settings = {"body": stage(0), "opening": stage(1), "min_area_px": 200, "roi_margin": 0.15}
+        segmenter = os.path.join(out, "segmenter.json")
+        with open(segmenter, "w") as f:
+            json.dump(settings, f)
+        session = onnxruntime.InferenceSession(graph, providers=["CPUExecutionProvider"])
+        run = lambda _, x: session.run(["output0", "output1"], {"images": x})  # noqa: E731
+        pipes_seen, compared, worst = compare(CYLRUN, out, views, VIEWS, segmenter, settings, run, ref)
+        check(pipes_seen >= 8, f"{layout}: {pipes_seen} instances over {VIEWS} views")
+        check(compared >= 16, f"{layout}: {compared} masks compared (worst {100 * worst:.3f} % of a mask's pixels differ)")
 
 
 if __name__ == "__main__":

@@ -31,17 +31,29 @@ const CANDIDATES: [[f32; 10]; 6] = [
 const DISCS: [((f64, f64), f64); 2] = [((200.0, 180.0), 80.0), ((460.0, 300.0), 80.0)];
 
 fn write_yolo(dir: &Path) -> PathBuf {
+    write_yolo_as(dir, false)
+}
+
+/// The graph with output 0 as Ultralytics exports it, `[1, 4 + C + M, N]`, or with the
+/// candidates first, `[1, N, 4 + C + M]` (`candidates_first`).
+fn write_yolo_as(dir: &Path, candidates_first: bool) -> PathBuf {
     let m = COEFFICIENTS as i64;
     let mut weights = vec![0.0; COEFFICIENTS * 3];
     weights[0] = -10.0;
     let mut biases = vec![0.0; COEFFICIENTS];
     (biases[0], biases[1]) = (5.0, 1.0);
     let rows = CANDIDATES[0].len();
-    // Output 0 is [1, rows, candidates]: the table above, transposed.
-    let table = (0..rows)
-        .flat_map(|r| CANDIDATES.iter().map(move |c| c[r]))
-        .collect();
-    let constant = tensor("table", &[1, rows as i64, CANDIDATES.len() as i64], table);
+    // Ultralytics' output 0 is [1, rows, candidates]: the table above, transposed.
+    let (table, shape): (Vec<f32>, _) = if candidates_first {
+        let table = CANDIDATES.iter().flatten().copied().collect();
+        (table, [1, CANDIDATES.len() as i64, rows as i64])
+    } else {
+        let table = (0..rows)
+            .flat_map(|r| CANDIDATES.iter().map(move |c| c[r]))
+            .collect();
+        (table, [1, rows as i64, CANDIDATES.len() as i64])
+    };
+    let constant = tensor("table", &shape, table);
     let node = vec![
         NodeProto {
             input: vec!["image".into()],
@@ -77,10 +89,7 @@ fn write_yolo(dir: &Path) -> PathBuf {
         ],
         input: vec![value("image", &[Some(1), Some(3), Some(SIDE), Some(SIDE)])],
         output: vec![
-            value(
-                "output0",
-                &[Some(1), Some(rows as i64), Some(CANDIDATES.len() as i64)],
-            ),
+            value("output0", &shape.map(Some)),
             value(
                 "output1",
                 &[Some(1), Some(m), Some(SIDE / 4), Some(SIDE / 4)],
@@ -88,7 +97,12 @@ fn write_yolo(dir: &Path) -> PathBuf {
         ],
         ..Default::default()
     };
-    write_graph(&dir.join("yolov8_seg.onnx"), graph)
+    let name = if candidates_first {
+        "yolov8_seg_candidates_first.onnx"
+    } else {
+        "yolov8_seg.onnx"
+    };
+    write_graph(&dir.join(name), graph)
 }
 
 fn yolo(path: &Path, class: u32) -> ModelSettings {
@@ -153,6 +167,25 @@ fn yolov8_seg_instances_are_kept_suppressed_and_cropped_as_ultralytics_does() {
 }
 
 #[test]
+fn yolov8_seg_candidates_first_give_the_same_masks() {
+    let dir = scratch("yolo-candidates-first");
+    let masks = |path: PathBuf| {
+        let model = Model::load(&yolo(&path, 0), Path::new("/")).expect("loads");
+        model.masks(&scene()).expect("runs")
+    };
+    let (usual, first) = (
+        masks(write_yolo_as(&dir, false)),
+        masks(write_yolo_as(&dir, true)),
+    );
+    assert_eq!(
+        first.len(),
+        2,
+        "candidates 0 and 2, as in Ultralytics' layout"
+    );
+    assert!(usual == first, "the same masks, pixel for pixel");
+}
+
+#[test]
 fn a_two_stage_segmenter_runs_on_yolov8_seg_models() {
     let dir = scratch("yolo-segmenter");
     let path = write_yolo(&dir);
@@ -185,7 +218,7 @@ fn a_yolov8_seg_model_of_other_classes_is_an_error_naming_both_layouts() {
     };
     let message = output_misfit(Model::load(&three, Path::new("/")).expect_err("an error"));
     assert!(
-        message.contains("1×10×6 and 1×4×80×80") && message.contains("1×(4+3+M)×N"),
+        message.contains("1×10×6 and 1×4×80×80") && message.contains("1×(4+3+M)×N or 1×N×(4+3+M)"),
         "{message}"
     );
     // The YOLOv8-seg graph read as logits: its first output is not [1, C, h, w].
