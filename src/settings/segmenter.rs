@@ -109,7 +109,8 @@ pub enum OutputLayout {
     },
     /// Ultralytics YOLOv8-seg's instance output, what most robotics teams train with: output 0
     /// is `[1, 4 + classes + M, N]` (per candidate: box centre and size in input px, the
-    /// classes' scores, M mask coefficients), output 1 the prototypes `[1, M, h, w]`. Each
+    /// classes' scores, M mask coefficients), or `[1, N, 4 + classes + M]` with the candidates
+    /// first, output 1 the prototypes `[1, M, h, w]`. Each
     /// candidate whose best class is `class` with a score of at least `score_min` is kept,
     /// overlapping ones suppressed (non-maximum suppression), and each kept one's mask is the
     /// logistic function of its coefficients times the prototypes, cropped to its box.
