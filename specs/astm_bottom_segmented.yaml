@@ -11,9 +11,9 @@ platform: tabletop
 
 robot:
   start: stowed
-  # A retry posture: the camera level with the rail, 0.30 m in front of it, looking along +x.
-  # From the survey posture, high and far back, pipe 2 (its opening looking down) is seen at
-  # 43° from above and the segmenter cuts its lit lower wall off; from here it is seen at 21°.
+  # A retry posture: the camera level with the rail, 0.30 m in front of the openings, looking
+  # along +x. From the survey posture, high and far back, pipe 2 (its opening looking down) is
+  # seen at 43° from above and the segmenter cuts its lit lower wall off; from here, at 30°.
   postures:
     front: [0.0, 1.52, -0.11, 0.0, -1.22, 0.0]
 
