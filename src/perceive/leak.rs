@@ -73,7 +73,7 @@ pub fn robust_outline(mask: &GrayImage, hidden: Option<&GrayImage>) -> Option<(E
 }
 
 /// `e` with both semi-axes grown by `by` px.
-fn grown(e: &Ellipse, by: f64) -> Ellipse {
+pub(super) fn grown(e: &Ellipse, by: f64) -> Ellipse {
     Ellipse {
         major: e.major + 2.0 * by,
         minor: e.minor + 2.0 * by,

@@ -24,7 +24,7 @@ const MAX_FACE_IN_MASK: f64 = 0.75;
 /// How much stronger the outer-edge pair must be before the ellipse moves inward.
 const SWITCH_MARGIN: f64 = 1.5;
 
-fn bilinear(image: &Luminance, x: f64, y: f64) -> f64 {
+pub(super) fn bilinear(image: &Luminance, x: f64, y: f64) -> f64 {
     let (w, h) = (f64::from(image.width()), f64::from(image.height()));
     let (x, y) = (x.clamp(0.0, w - 1.001), y.clamp(0.0, h - 1.001));
     let (x0, y0) = (x.floor(), y.floor());

@@ -25,6 +25,7 @@ mod overlay;
 mod pair;
 mod pose;
 mod rim;
+mod rings;
 mod score;
 
 pub use body::{Body, Line, body, body_cues, side_lines};

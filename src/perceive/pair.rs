@@ -38,7 +38,7 @@ fn place(e: &Ellipse, p: (f64, f64)) -> (f64, f64, usize) {
 }
 
 /// `e` scaled by `k` about its centre.
-fn scaled(e: &Ellipse, k: f64) -> Ellipse {
+pub(super) fn scaled(e: &Ellipse, k: f64) -> Ellipse {
     Ellipse {
         major: e.major * k,
         minor: e.minor * k,

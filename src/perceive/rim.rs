@@ -13,6 +13,7 @@ use super::leak::cut_leak;
 use super::lip::lip_of;
 use super::mask::{fill_holes, mask_stats, refine_mask, rim_band};
 use super::pair::lip_of_pair;
+use super::rings::lip_of_rings;
 use super::score::{Frame, Scorer};
 use crate::settings::PerceptionSettings;
 
@@ -282,6 +283,12 @@ fn find_rim_in(
                 let (lip, moved) = lip_of_pair(&scorer, &located, &e, outer_over_inner);
                 moved_to_pair = moved;
                 lip
+            } else {
+                e
+            };
+            let e = if s.fit_end_face && outer_over_inner > 1.0 {
+                let located = crop_edges(&scorer, image, &canny);
+                lip_of_rings(&scorer, image, &located, &e, outer_over_inner).map_or(e, |r| r.lip)
             } else {
                 e
             };

@@ -102,6 +102,13 @@ pub struct PerceptionSettings {
     /// rings hold edges, and the confidence is capped. It shortens the combined faults' tail
     /// but lengthens a few single faults' (README, "Fit the rim, not the mask").
     pub paired_rim: bool,
+    /// Beyond the paper: the end face's two boundaries found in the image, the mask only
+    /// telling where to start. The lip and the wall's outer edge (concentric rings of the
+    /// outer/inner ratio) are fitted as one to the image's edges along their normals, from the
+    /// first fit and the mask outline's ellipse grown and shrunk by a few pixels; the pair
+    /// with strong edges on both rings around most of the rim replaces the first fit (README,
+    /// "Fit the rim, not the mask").
+    pub fit_end_face: bool,
     /// At a second look (beyond the paper), fit the axis from the bottom circle's image.
     pub bottom_axis: bool,
     /// Largest tilt of the bottom fit away from the prior axis, deg.
@@ -280,6 +287,7 @@ impl Default for PerceptionSettings {
             edge_refinements: true,
             cut_leaks: false,
             paired_rim: false,
+            fit_end_face: true,
             bottom_axis: true,
             bottom_search_deg: 8.0,
             bottom_max_chamfer_px: 1.0,

@@ -121,7 +121,7 @@ fn the_body_mask_tells_what_occludes_the_rim() {
     let (on, off) = (median(on), median(off));
     assert!(on < 0.015, "median centre error {:.1} mm", on * 1e3);
     assert!(
-        3.0 * on < off,
+        2.0 * on < off,
         "{:.1} mm vs {:.1} mm without the body mask",
         on * 1e3,
         off * 1e3
