@@ -154,6 +154,8 @@ pub struct BottomPrior {
     pub radius: f64,
     /// L, m.
     pub length: f64,
+    /// How far from `axis` the fit searches, deg.
+    pub search_deg: f64,
 }
 
 /// Fits the axis from the bottom circle, starting from `prior`. `None` when too little of the
@@ -171,6 +173,7 @@ pub fn axis_from_bottom(
         axis: prior,
         radius,
         length,
+        search_deg,
     } = prior;
     let (radius, length) = (*radius, *length);
     let margin = 3.0;
@@ -194,7 +197,7 @@ pub fn axis_from_bottom(
     };
     let prior = prior.normalize();
     let coarse = 0.5f64.to_radians();
-    let steps = (s.bottom_search_deg.to_radians() / coarse).ceil() as i32;
+    let steps = (search_deg.to_radians() / coarse).ceil() as i32;
     let coarse_match = matcher.search(&prior, steps, coarse, s.bottom_min_visible)?;
     let best = matcher.search(&coarse_match.axis, 10, coarse / 10.0, s.bottom_min_visible)?;
     (best.chamfer <= s.bottom_max_chamfer_px).then(|| BottomFit {

@@ -33,7 +33,7 @@ pub use bottom::{BottomFit, BottomPrior, axis_from_bottom};
 pub use edges::{Luminance, luminance, subpixel, to_gray};
 pub use ellipse::{Conic, Ellipse, fit_ellipse};
 pub use evidence::{Evidence, LEAK_FRACTION, MASK_DISAGREES_IOU, PARTIAL_RIM};
-pub use front_end::{Cue, Estimate, Failure, Scored, perceive, perceive_naive};
+pub use front_end::{Cue, Estimate, Failure, Scored, frontal_axis, perceive, perceive_naive};
 pub use input::Inputs;
 pub use mask::{binary, fill_holes, refine_mask, rim_band};
 pub use overlay::{band_overlay, estimate_overlay};

@@ -11,7 +11,7 @@ use crate::dispatch::{CaptureResult, DecodeError, DispatchFailure};
 use crate::mission::{Mission, TargetTask};
 use crate::observe::{Target, camera_fk, target_transform};
 use crate::perceive::{
-    BottomPrior, Failure, Inputs, axis_from_bottom, luminance, perceive, to_gray,
+    BottomPrior, Failure, Inputs, axis_from_bottom, frontal_axis, luminance, perceive, to_gray,
 };
 use crate::report::{PerceptionRecord, PipeMatch};
 
@@ -124,8 +124,6 @@ impl Resolved {
     }
 }
 
-/// Perceives `task`'s opening; with a `prior` (a second look) the axis comes from the bottom
-/// circle when it can be fitted.
 /// Where and how an image was taken.
 struct Shot<'a> {
     /// The joint state the image was taken at (measured for a capture).
@@ -138,6 +136,8 @@ struct Shot<'a> {
     images: [String; 3],
 }
 
+/// Perceives `task`'s opening; with a `prior` (a second look), or in a near-frontal view, the
+/// axis comes from the bottom circle when it can be fitted.
 fn perceive_at(
     mission: &Mission,
     task: &TargetTask,
@@ -168,6 +168,7 @@ fn perceive_at(
                 axis,
                 radius: r,
                 length: task.cavity.length,
+                search_deg: s.bottom_search_deg,
             };
             match axis_from_bottom(
                 &to_gray(&luminance(&i.rgb, k.response)),
@@ -188,6 +189,9 @@ fn perceive_at(
                     .warnings
                     .push("no bottom circle matched the edges: the axis is the rim's".to_owned()),
             }
+        } else {
+            let (r, length) = (task.cavity.inner_radius, task.cavity.length);
+            record.bottom = frontal_axis(&mut e, &i, k, r, length, s);
         }
         Ok(e)
     });

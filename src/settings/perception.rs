@@ -109,10 +109,15 @@ pub struct PerceptionSettings {
     /// with strong edges on both rings around most of the rim replaces the first fit (README,
     /// "Fit the rim, not the mask").
     pub fit_end_face: bool,
-    /// At a second look (beyond the paper), fit the axis from the bottom circle's image.
+    /// Beyond the paper: fit the axis from the bottom circle's image, at a second look and in a
+    /// near-frontal view (ρ above `near_frontal_ratio`), where the rim leaves the axis
+    /// ill-conditioned.
     pub bottom_axis: bool,
-    /// Largest tilt of the bottom fit away from the prior axis, deg.
+    /// Largest tilt of the bottom fit away from the prior axis at a second look, deg.
     pub bottom_search_deg: f64,
+    /// Largest tilt of the bottom fit away from the rim's axis in a near-frontal view, deg: the
+    /// rim's axis can be 10–13° off there.
+    pub bottom_search_frontal_deg: f64,
     /// Largest mean distance of the fitted bottom circle to the edges, px.
     pub bottom_max_chamfer_px: f64,
     /// Smallest fraction of the bottom circle the rim must leave visible.
@@ -227,6 +232,12 @@ impl PerceptionSettings {
             "an angle in [0.5, 30] degrees",
         );
         need(
+            self.bottom_search_frontal_deg.is_finite()
+                && (0.5..=30.0).contains(&self.bottom_search_frontal_deg),
+            "bottom_search_frontal_deg",
+            "an angle in [0.5, 30] degrees",
+        );
+        need(
             positive(self.bottom_max_chamfer_px),
             "bottom_max_chamfer_px",
             "a positive distance",
@@ -290,6 +301,7 @@ impl Default for PerceptionSettings {
             fit_end_face: true,
             bottom_axis: true,
             bottom_search_deg: 8.0,
+            bottom_search_frontal_deg: 15.0,
             bottom_max_chamfer_px: 1.0,
             bottom_min_visible: 0.3,
             segmenter: None,

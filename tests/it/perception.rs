@@ -6,7 +6,7 @@ use std::path::Path;
 use cylrun::bench::perception::{
     Degradation, Method, PerceptionRun, Record, degrade, evaluate, run_perception_bench, views,
 };
-use cylrun::perceive::{Inputs, perceive};
+use cylrun::perceive::{Inputs, frontal_axis, perceive};
 use cylrun::report::Outcome;
 use cylrun::robot::Intrinsics;
 use cylrun::settings::PerceptionSettings;
@@ -425,4 +425,49 @@ fn a_survey_estimate_from_a_faulty_mask_never_drives_motion() {
         caught > 0,
         "no faulty mask was caught: the gate was not exercised"
     );
+}
+
+/// Seen within a few degrees of its axis, the rim leaves the tilt ill-conditioned: view 232 of
+/// seed 2 (clean masks, tilt 2.5°) has the rim's axis 12° off. The bottom circle, 55 mm down
+/// the axis, puts it right.
+#[test]
+fn a_near_frontal_view_takes_its_axis_from_the_bottom_circle() {
+    let k = Intrinsics::default();
+    let s = PerceptionSettings::default();
+    let view = &views(420, 2, &k, &[])[232];
+    assert_eq!(view.degradation, Degradation::Clean);
+    assert!(view.tilt_rad.to_degrees() < 3.0);
+    let (rendered, truth) = view.render(&k);
+    let inputs = Inputs {
+        rgb: rendered.rgb,
+        body: rendered.body[0].clone(),
+        opening: rendered.opening[0].clone(),
+    };
+    let mut e = perceive(&inputs, &k, 0.05, 1.2, &s).expect("an estimate");
+    let axis_error = |a: [f64; 3]| {
+        let angle = nalgebra::Vector3::from(a).angle(&nalgebra::Vector3::from(truth.axis_camera));
+        angle.min(std::f64::consts::PI - angle).to_degrees()
+    };
+    let from_rim = axis_error(e.axis_camera);
+    assert!(from_rim > 10.0, "the rim alone: {from_rim:.1}°");
+    let fit = frontal_axis(&mut e, &inputs, &k, 0.025, 0.055, &s).expect("a bottom circle");
+    let from_bottom = axis_error(e.axis_camera);
+    assert!(
+        from_bottom < 3.0,
+        "{from_bottom:.1}° (the rim's {from_rim:.1}°)"
+    );
+    assert!(fit.chamfer_px <= s.bottom_max_chamfer_px);
+    assert!(
+        e.warnings.iter().any(|w| w.contains("bottom circle's")),
+        "{:?}",
+        e.warnings
+    );
+    // Off, or in a view that is not near-frontal, nothing changes.
+    let off = PerceptionSettings {
+        bottom_axis: false,
+        ..s.clone()
+    };
+    let mut again = perceive(&inputs, &k, 0.05, 1.2, &off).expect("an estimate");
+    assert!(frontal_axis(&mut again, &inputs, &k, 0.025, 0.055, &off).is_none());
+    assert!((axis_error(again.axis_camera) - from_rim).abs() < 1e-9);
 }

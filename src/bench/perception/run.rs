@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::segmentation::{SegmentRecord, segment_view};
 use super::{CAVITY, Degradation, View, degrade, views};
 use crate::bench::BenchError;
-use crate::perceive::{Inputs, perceive, perceive_naive};
+use crate::perceive::{Estimate, Inputs, frontal_axis, perceive, perceive_naive};
 use crate::robot::{Intrinsics, Response};
 use crate::segment::Segmenter;
 use crate::settings::{PerceptionSettings, PoseModel};
@@ -105,6 +105,19 @@ pub fn paper_settings() -> PerceptionSettings {
     }
 }
 
+/// cylrun's perception of the benchmark's tube, as a mission runs it at a first look: the rim,
+/// and a near-frontal view's axis from the bottom circle.
+fn cylrun_method(
+    inputs: &Inputs,
+    k: &Intrinsics,
+    s: &PerceptionSettings,
+) -> Result<Estimate, crate::perceive::Failure> {
+    let (inner, outer, length) = CAVITY;
+    let mut e = perceive(inputs, k, 2.0 * inner, outer / inner, s)?;
+    frontal_axis(&mut e, inputs, k, inner, length, s);
+    Ok(e)
+}
+
 /// Runs `method` on one view's inputs and measures it against the truth; the `cylrun` method
 /// uses `cylrun` settings.
 pub fn evaluate(
@@ -120,13 +133,13 @@ pub fn evaluate(
     let estimate = match method {
         Method::Naive => perceive_naive(inputs, k, 2.0 * inner),
         Method::Paper => perceive(inputs, k, 2.0 * inner, outer / inner, &paper_settings()),
-        Method::Cylrun => perceive(inputs, k, 2.0 * inner, outer / inner, cylrun),
+        Method::Cylrun => cylrun_method(inputs, k, cylrun),
         Method::CylrunUndecoded => {
             let undecoded = Intrinsics {
                 response: Response::Linear,
                 ..*k
             };
-            perceive(inputs, &undecoded, 2.0 * inner, outer / inner, cylrun)
+            cylrun_method(inputs, &undecoded, cylrun)
         }
     };
     let runtime_s = started.elapsed().as_secs_f64();
