@@ -10,7 +10,7 @@ use super::perceive::{read_camera, read_settings};
 use super::{Exit, Failure};
 use crate::dsl::Length;
 use crate::observe::Target;
-use crate::perceive::{Inputs, perceive};
+use crate::perceive::{Inputs, frontal_axis, perceive};
 use crate::read::{METRES_PER_PX, read_bottom};
 use crate::robot::Iso;
 
@@ -85,7 +85,10 @@ pub fn run(args: &ReadArgs) -> Result<Exit, Failure> {
         )));
     }
     let estimate = match perceive(&inputs, &k, d, ratio, &s) {
-        Ok(e) => e,
+        Ok(mut e) => {
+            frontal_axis(&mut e, &inputs, &k, d / 2.0, length, &s);
+            e
+        }
         Err(failure) => {
             if args.json {
                 println!("{}", serde_json::json!({ "failure": failure }));

@@ -223,6 +223,33 @@ pub fn fit_ellipse(points: &[(f64, f64)]) -> Option<(Ellipse, Conic)> {
     conic.to_ellipse().map(|el| (el, conic))
 }
 
+/// Shapes the perception tests share, on a 100 × 100 px crop.
+#[cfg(test)]
+pub(super) mod test_shapes {
+    use image::{GrayImage, Luma};
+
+    use super::Ellipse;
+
+    /// A circle of `radius` px about (50, 50).
+    pub fn circle(radius: f64) -> Ellipse {
+        Ellipse {
+            u: 50.0,
+            v: 50.0,
+            major: 2.0 * radius,
+            minor: 2.0 * radius,
+            angle: 0.0,
+        }
+    }
+
+    /// A mask: the disk of `radius` px about `centre`.
+    pub fn disk(centre: (f64, f64), radius: f64) -> GrayImage {
+        GrayImage::from_fn(100, 100, |x, y| {
+            let r = (f64::from(x) - centre.0).hypot(f64::from(y) - centre.1);
+            Luma([if r < radius { 255 } else { 0 }])
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

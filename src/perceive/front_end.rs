@@ -312,7 +312,7 @@ pub fn perceive(
 /// (m) down the axis of an opening of radius `radius` (m), is shifted against the rim by about
 /// f L tan φ / Z pixels ([`axis_from_bottom`]). The fit searches within
 /// `bottom_search_frontal_deg` of the rim's axis, among the edges inside the rim's ellipse (not
-/// the opening mask, which a segmenter's error moves). On a match the estimate's axis becomes
+/// the opening mask, which a segmenter's error moves) and the body mask (not an occluder's). On a match the estimate's axis becomes
 /// the bottom's and the fit is returned; otherwise the estimate is left as it is.
 pub fn frontal_axis(
     e: &mut Estimate,
@@ -326,8 +326,10 @@ pub fn frontal_axis(
         return None;
     }
     let gray = to_gray(&luminance(&inputs.rgb, k.response));
+    // Inside the rim and not outside the body: an occluder's edges are not the bottom's.
     let inside = image::GrayImage::from_fn(gray.width(), gray.height(), |x, y| {
-        let on = e.ellipse.contains(f64::from(x), f64::from(y));
+        let on = e.ellipse.contains(f64::from(x), f64::from(y))
+            && inputs.body.get_pixel(x, y).0[0] > 127;
         image::Luma([if on { 255 } else { 0 }])
     });
     let prior = BottomPrior {

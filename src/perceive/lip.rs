@@ -210,6 +210,7 @@ fn fits_mask_better(scorer: &Scorer<'_>, inner: &Ellipse, e: &Ellipse) -> bool {
 mod tests {
     use image::{GrayImage, Luma};
 
+    use super::super::ellipse::test_shapes::{circle, disk};
     use super::*;
     use crate::settings::PerceptionSettings;
 
@@ -228,27 +229,10 @@ mod tests {
         })
     }
 
-    fn disk(radius: f64) -> GrayImage {
-        GrayImage::from_fn(100, 100, |x, y| {
-            let r = (f64::from(x) - 50.0).hypot(f64::from(y) - 50.0);
-            Luma([if r < radius { 255 } else { 0 }])
-        })
-    }
-
-    fn circle(radius: f64) -> Ellipse {
-        Ellipse {
-            u: 50.0,
-            v: 50.0,
-            major: 2.0 * radius,
-            minor: 2.0 * radius,
-            angle: 0.0,
-        }
-    }
-
     /// Whether `e` is judged the outer edge with the opening mask a disk of `mask_radius`.
     fn judged_outer(e: &Ellipse, mask_radius: f64) -> bool {
         let image = end_face();
-        let mask = disk(mask_radius);
+        let mask = disk((50.0, 50.0), mask_radius);
         let edges = GrayImage::new(100, 100);
         let s = PerceptionSettings::default();
         let scorer = Scorer::plain(&edges, &mask, &s);

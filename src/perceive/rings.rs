@@ -284,6 +284,7 @@ pub(super) fn lip_of_rings(
 mod tests {
     use image::{GrayImage, Luma};
 
+    use super::super::ellipse::test_shapes::{circle, disk};
     use super::*;
     use crate::settings::PerceptionSettings;
 
@@ -312,27 +313,10 @@ mod tests {
         })
     }
 
-    fn disk(radius: f64) -> GrayImage {
-        GrayImage::from_fn(100, 100, |x, y| {
-            let r = (f64::from(x) - 50.3).hypot(f64::from(y) - 49.6);
-            Luma([if r < radius { 255 } else { 0 }])
-        })
-    }
-
-    fn circle(radius: f64) -> Ellipse {
-        Ellipse {
-            u: 50.0,
-            v: 50.0,
-            major: 2.0 * radius,
-            minor: 2.0 * radius,
-            angle: 0.0,
-        }
-    }
-
     /// The ring fit from a first fit of `first` px with a disk mask of `mask` px.
     fn fitted(first: f64, mask: f64) -> Option<RingFit> {
         let image = end_face();
-        let mask = disk(mask);
+        let mask = disk((50.3, 49.6), mask);
         let edges = GrayImage::new(100, 100);
         let s = PerceptionSettings::default();
         let scorer = Scorer::plain(&edges, &mask, &s);
