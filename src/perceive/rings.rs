@@ -67,7 +67,7 @@ fn normal(e: &Ellipse, t: f64) -> (f64, f64) {
     (nx / len, ny / len)
 }
 
-/// An edge found along a normal: where, and its step (linear grey levels, either sign).
+/// An edge found along a normal: where, and the size of its step (linear grey levels).
 type Edge = ((f64, f64), f64);
 
 /// Samples of a normal's profile: [`REACH_PX`] plus the step's half baseline either side.
