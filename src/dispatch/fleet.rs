@@ -1,7 +1,7 @@
 //! Know the fleet: which platforms have a live agent (their liveliness tokens), and what each
 //! says of itself (`info`).
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use zenoh::Wait;
 use zenoh::session::Session;
@@ -25,6 +25,11 @@ pub struct AgentListing {
 /// The agents alive under `prefix` seen from `session`, sorted by platform; each is asked for
 /// its `info`, waiting up to `timeout` per query.
 ///
+/// A session just opened may not have its routes yet (a router's gossip takes a moment on a
+/// loaded machine), and a query sent before then comes back empty at once. So an empty
+/// answer is asked again, every [`RETRY`], until `timeout` is spent: "no live agents" is said
+/// only after the whole wait.
+///
 /// # Errors
 /// [`TransportError`] when the liveliness query cannot be sent.
 pub fn list_agents(
@@ -32,6 +37,46 @@ pub fn list_agents(
     prefix: &str,
     timeout: Duration,
 ) -> Result<Vec<AgentListing>, TransportError> {
+    let deadline = Instant::now() + timeout;
+    let mut platforms = live_platforms(session, prefix, timeout)?;
+    while platforms.is_empty() {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            break;
+        }
+        std::thread::sleep(RETRY.min(left));
+        let left = deadline.saturating_duration_since(Instant::now());
+        platforms = live_platforms(session, prefix, left.max(RETRY))?;
+    }
+    Ok(platforms
+        .into_iter()
+        .map(|platform| {
+            let key = Keys::new(prefix, &platform).info();
+            match ask(session, &key, timeout) {
+                Ok(info) => AgentListing {
+                    platform,
+                    info: Some(info),
+                    error: None,
+                },
+                Err(silence) => AgentListing {
+                    platform,
+                    info: None,
+                    error: Some(silence.to_string()),
+                },
+            }
+        })
+        .collect())
+}
+
+/// How long an empty liveliness answer waits before it is asked again.
+const RETRY: Duration = Duration::from_millis(100);
+
+/// The platforms whose agent tokens answer one liveliness query, sorted.
+fn live_platforms(
+    session: &Session,
+    prefix: &str,
+    timeout: Duration,
+) -> Result<Vec<String>, TransportError> {
     let tokens = format!("{}/*/agent", prefix.trim_matches('/'));
     let replies = session
         .liveliness()
@@ -52,24 +97,7 @@ pub fn list_agents(
         }
     }
     platforms.sort();
-    Ok(platforms
-        .into_iter()
-        .map(|platform| {
-            let key = Keys::new(prefix, &platform).info();
-            match ask(session, &key, timeout) {
-                Ok(info) => AgentListing {
-                    platform,
-                    info: Some(info),
-                    error: None,
-                },
-                Err(silence) => AgentListing {
-                    platform,
-                    info: None,
-                    error: Some(silence.to_string()),
-                },
-            }
-        })
-        .collect())
+    Ok(platforms)
 }
 
 /// Why an agent said nothing of itself.

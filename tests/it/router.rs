@@ -124,3 +124,17 @@ fn the_fleet_bench_accounts_for_every_plan_and_a_restarted_agent_loses_at_most_o
     assert_eq!(answered.iter().sum::<u64>(), 30, "{shared}");
     assert_eq!(count(&shared, "failed"), 0);
 }
+
+#[test]
+fn a_router_without_agents_lists_none_after_the_whole_wait() {
+    let (_router, endpoint) = router();
+    let started = std::time::Instant::now();
+    let out = run_bounded(
+        &["agents", "--connect", &endpoint, "--timeout", "0.8"],
+        Duration::from_secs(30),
+    );
+    assert_exit(&out, 0);
+    assert_eq!(String::from_utf8_lossy(&out.stdout), "no live agents\n");
+    // An empty answer is asked again until the timeout is spent, not believed at once.
+    assert!(started.elapsed() >= Duration::from_millis(800));
+}
