@@ -25,9 +25,10 @@ pub struct Evidence {
     pub mask_iou: f64,
     /// The fraction of the opening mask's area beyond the ellipse (a leak or a dilated mask).
     pub mask_outside: f64,
-    /// The wall's end face outside the lip: the weaker of the image's two opposite steps at
-    /// the lip and at the lip × outer/inner, median over the visible directions, linear grey
-    /// levels (0 when the wall ratio is unknown).
+    /// The wall's end face outside the lip: the weaker of the image's two steps at the lip and
+    /// at the lip × outer/inner (the second of either sign: the backdrop may be brighter than
+    /// the face), median over the visible directions, linear grey levels (0 when the wall
+    /// ratio is unknown).
     pub face_step: f64,
     /// The same for a face just inside the ellipse (were it the outer edge).
     pub inner_face_step: f64,
@@ -79,7 +80,7 @@ impl Evidence {
     pub fn rim_confidence(&self) -> f64 {
         let terms = [
             ramp(self.residual_px, 0.55, 0.25),
-            ramp(self.mask_iou, 0.7, 0.9),
+            ramp(self.mask_iou, 0.5, 0.7),
             if self.wall_known {
                 ramp(self.face_step, 0.0, 10.0).max(ramp(self.mask_iou, 0.93, 0.97))
             } else {
@@ -210,7 +211,7 @@ mod tests {
             (
                 "mask",
                 Evidence {
-                    mask_iou: 0.75,
+                    mask_iou: 0.55,
                     ..sound()
                 },
             ),
@@ -255,6 +256,14 @@ mod tests {
         for (what, e) in weak {
             assert!(e.confidence() < 0.5, "{what}: {}", e.confidence());
         }
+        // A mask 1–3 px off the ellipse (IoU 0.75) is warned of, but the rim is the image's,
+        // and that alone does not sink the estimate.
+        let off = Evidence {
+            mask_iou: 0.75,
+            ..sound()
+        };
+        assert!(off.confidence() > 0.5);
+        assert!(off.warnings().iter().any(|w| w.contains("disagree")));
         // A mask that coincides with the ellipse vouches for the lip without a visible face.
         let flush = Evidence {
             face_step: 0.0,

@@ -117,7 +117,8 @@ fn rays<'a>(scorer: &Scorer<'_>, image: &'a Luminance, e: &Ellipse) -> Option<Ve
 }
 
 /// The steps across the end face `e` would bound as the lip (radii 1..r) and as the outer
-/// edge (1/r..1), linear grey levels (see [`face_strength`]); zeros when too little is visible.
+/// edge (1/r..1), linear grey levels (see [`face_boundaries`]); zeros when too little is
+/// visible.
 pub(super) fn face_steps(
     scorer: &Scorer<'_>,
     image: &Luminance,
@@ -126,10 +127,32 @@ pub(super) fn face_steps(
 ) -> (f64, f64) {
     rays(scorer, image, e).map_or((0.0, 0.0), |rays| {
         (
-            face_strength(&rays, 1.0, ratio),
-            face_strength(&rays, 1.0 / ratio, 1.0),
+            face_boundaries(&rays, 1.0, ratio),
+            face_boundaries(&rays, 1.0 / ratio, 1.0),
         )
     })
+}
+
+/// Like [`face_strength`], but the outer boundary may step either way: a backdrop brighter
+/// than the end face steps the same way as the lip (dark cavity, grey face, white wall), and
+/// the face is still there. What an ellipse on the outer edge lacks is the second boundary
+/// at all (beyond it, ×r, lies the backdrop), whichever its sign. The evidence's measure; the
+/// lip test keeps the opposite steps, which tell the two boundaries apart.
+fn face_boundaries(rays: &[Ray<'_>], inner: f64, outer: f64) -> f64 {
+    [1.0, -1.0]
+        .into_iter()
+        .map(|sign| {
+            let mut per_ray: Vec<f64> = rays
+                .iter()
+                .map(|r| {
+                    let beyond = r.step_near(outer, 1.0).max(r.step_near(outer, -1.0));
+                    r.step_near(inner, sign).min(beyond)
+                })
+                .collect();
+            per_ray.sort_by(f64::total_cmp);
+            per_ray.get(per_ray.len() / 2).copied().unwrap_or(0.0)
+        })
+        .fold(0.0, f64::max)
 }
 
 /// Whether `e` is the wall's outer edge rather than the lip: the face it bounds from outside
@@ -217,6 +240,11 @@ mod tests {
     /// A tube's end seen head-on: a dark cavity inside radius 20 px, the bright end face out to
     /// 24 px (outer/inner 1.2), a mid-grey background.
     fn end_face() -> Luminance {
+        end_face_on(140.0)
+    }
+
+    /// [`end_face`] against a background of grey level `background`.
+    fn end_face_on(background: f32) -> Luminance {
         Luminance::from_fn(100, 100, |x, y| {
             let r = (f64::from(x) - 50.0).hypot(f64::from(y) - 50.0);
             Luma([if r < 20.0 {
@@ -224,9 +252,22 @@ mod tests {
             } else if r < 24.0 {
                 220.0
             } else {
-                140.0
+                background
             }])
         })
+    }
+
+    /// The rays of [`face_strength`] about the circle of radius `radius` in `image`.
+    fn rays_about(image: &Luminance, radius: f64) -> Vec<Ray<'_>> {
+        (0..DIRECTIONS)
+            .map(|k| circle(radius).point(std::f64::consts::TAU * f64::from(k) / 144.0))
+            .map(|point| Ray {
+                image,
+                centre: (50.0, 50.0),
+                point,
+                half_step: HALF_STEP_PX / radius,
+            })
+            .collect()
     }
 
     /// Whether `e` is judged the outer edge with the opening mask a disk of `mask_radius`.
@@ -252,19 +293,25 @@ mod tests {
     #[test]
     fn face_steps_measure_both_boundaries_of_the_face() {
         let image = end_face();
-        let rays: Vec<Ray<'_>> = (0..DIRECTIONS)
-            .map(|k| circle(20.0).point(std::f64::consts::TAU * f64::from(k) / 144.0))
-            .map(|point| Ray {
-                image: &image,
-                centre: (50.0, 50.0),
-                point,
-                half_step: HALF_STEP_PX / 20.0,
-            })
-            .collect();
+        let rays = rays_about(&image, 20.0);
         // The weaker step is the face against the background: 220 − 140.
         let lip = face_strength(&rays, 1.0, 1.2);
         assert!((lip - 80.0).abs() < 1.0, "{lip}");
+        assert!((face_boundaries(&rays, 1.0, 1.2) - lip).abs() < 1e-9);
         // Inside the lip the cavity is uniform: no face there.
         assert!(face_strength(&rays, 1.0 / 1.2, 1.0) < 1.0);
+    }
+
+    #[test]
+    fn a_face_darker_than_the_backdrop_is_still_a_face_to_the_evidence() {
+        // Cavity 60, face 220, backdrop 255: both boundaries step up.
+        let image = end_face_on(255.0);
+        let rays = rays_about(&image, 20.0);
+        assert!(face_strength(&rays, 1.0, 1.2) < 1.0);
+        let face = face_boundaries(&rays, 1.0, 1.2);
+        assert!((face - 35.0).abs() < 1.0, "{face}");
+        // An ellipse on the outer edge has no second boundary beyond it, either way.
+        let outer = rays_about(&image, 24.0);
+        assert!(face_boundaries(&outer, 1.0, 1.2) < 1.0);
     }
 }

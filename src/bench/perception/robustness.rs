@@ -175,6 +175,7 @@ mod tests {
             axis_error_rad: centre_mm.map(|_| axis_deg.to_radians()),
             sign_correct: centre_mm.map(|_| true),
             confidence: centre_mm.map(|_| confidence),
+            evidence: None,
             runtime_s: 0.0,
         }
     }

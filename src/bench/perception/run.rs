@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::segmentation::{SegmentRecord, segment_view};
 use super::{CAVITY, Degradation, View, degrade, views};
 use crate::bench::BenchError;
-use crate::perceive::{Estimate, Inputs, frontal_axis, perceive, perceive_naive};
+use crate::perceive::{Estimate, Evidence, Inputs, frontal_axis, perceive, perceive_naive};
 use crate::robot::{Intrinsics, Response};
 use crate::segment::Segmenter;
 use crate::settings::{PerceptionSettings, PoseModel};
@@ -76,6 +76,9 @@ pub struct Record {
     pub sign_correct: Option<bool>,
     /// The estimate's confidence.
     pub confidence: Option<f64>,
+    /// The terms the confidence was made of (cylrun's methods), to calibrate it against.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evidence: Option<Evidence>,
     /// Wall time of perception (not rendering), s.
     pub runtime_s: f64,
 }
@@ -155,6 +158,7 @@ pub fn evaluate(
         axis_error_rad: None,
         sign_correct: None,
         confidence: None,
+        evidence: None,
         runtime_s,
     };
     match estimate {
@@ -173,6 +177,7 @@ pub fn evaluate(
             record.axis_error_rad = Some(angle.min(std::f64::consts::PI - angle));
             record.sign_correct = Some(estimated.dot(&axis) > 0.0);
             record.confidence = Some(e.confidence);
+            record.evidence = e.evidence;
         }
     }
     record
