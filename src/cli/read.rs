@@ -10,7 +10,7 @@ use super::perceive::{read_camera, read_settings};
 use super::{Exit, Failure};
 use crate::dsl::Length;
 use crate::observe::Target;
-use crate::perceive::{Inputs, frontal_axis, perceive};
+use crate::perceive::{Inputs, bottom_at_first_look, perceive};
 use crate::read::{METRES_PER_PX, read_bottom};
 use crate::robot::Iso;
 
@@ -86,7 +86,7 @@ pub fn run(args: &ReadArgs) -> Result<Exit, Failure> {
     }
     let estimate = match perceive(&inputs, &k, d, ratio, &s) {
         Ok(mut e) => {
-            frontal_axis(&mut e, &inputs, &k, d / 2.0, length, &s);
+            bottom_at_first_look(&mut e, &inputs, &k, d / 2.0, length, &s);
             e
         }
         Err(failure) => {

@@ -37,18 +37,41 @@ const SAMPLES: usize = 96;
 /// Distances beyond this count as this, px (edges of the label or of shading are outliers).
 const CAP_PX: f64 = 3.0;
 
-/// The edges inside the opening, away from the rim, and their squared distance transform.
-fn interior_distances(gray: &GrayImage, opening: &GrayImage, s: &PerceptionSettings) -> Vec<f64> {
-    let inside = erode(&refine_mask(opening, s.mask_cleanup_px), Norm::LInf, 3);
-    let canny = imageproc::edges::canny(gray, s.canny_low, s.canny_high.max(s.canny_low));
-    let edges = GrayImage::from_fn(gray.width(), gray.height(), |x, y| {
-        let on = canny.get_pixel(x, y).0[0] > 0 && inside.get_pixel(x, y).0[0] > 0;
-        Luma([if on { 255 } else { 0 }])
-    });
-    euclidean_squared_distance_transform(&edges)
-        .pixels()
-        .map(|p| p.0[0])
-        .collect()
+/// The edges inside the opening, away from the rim, as a squared distance map: what bottom
+/// circles are matched against (one per image, however many priors are tried).
+pub(super) struct BottomEdges {
+    distances: Vec<f64>,
+    width: usize,
+    height: usize,
+    /// Where the images' top-left pixel lies in the camera image (a crop's offset), px.
+    origin: (f64, f64),
+}
+
+impl BottomEdges {
+    /// The Canny edges of `gray` inside `opening` eroded by 3 px; both images a crop of the
+    /// camera image whose top-left pixel is at `origin`.
+    pub(super) fn new(
+        gray: &GrayImage,
+        opening: &GrayImage,
+        origin: (u32, u32),
+        s: &PerceptionSettings,
+    ) -> Self {
+        let inside = erode(&refine_mask(opening, s.mask_cleanup_px), Norm::LInf, 3);
+        let canny = imageproc::edges::canny(gray, s.canny_low, s.canny_high.max(s.canny_low));
+        let edges = GrayImage::from_fn(gray.width(), gray.height(), |x, y| {
+            let on = canny.get_pixel(x, y).0[0] > 0 && inside.get_pixel(x, y).0[0] > 0;
+            Luma([if on { 255 } else { 0 }])
+        });
+        Self {
+            distances: euclidean_squared_distance_transform(&edges)
+                .pixels()
+                .map(|p| p.0[0])
+                .collect(),
+            width: gray.width() as usize,
+            height: gray.height() as usize,
+            origin: (f64::from(origin.0), f64::from(origin.1)),
+        }
+    }
 }
 
 /// One axis hypothesis and how well its bottom circle matches.
@@ -63,6 +86,8 @@ struct Matcher<'a> {
     distances: &'a [f64],
     width: usize,
     height: usize,
+    /// The distance map's top-left pixel in the camera image, px.
+    origin: (f64, f64),
     k: &'a Intrinsics,
     /// The rim ellipse shrunk by a margin: bottom samples inside it are visible.
     aperture: Ellipse,
@@ -73,7 +98,7 @@ struct Matcher<'a> {
 
 impl Matcher<'_> {
     fn distance(&self, u: f64, v: f64) -> f64 {
-        let (x, y) = (u.round(), v.round());
+        let (x, y) = ((u - self.origin.0).round(), (v - self.origin.1).round());
         if x < 0.0 || y < 0.0 || x >= self.width as f64 || y >= self.height as f64 {
             return CAP_PX;
         }
@@ -167,6 +192,18 @@ pub fn axis_from_bottom(
     k: &Intrinsics,
     s: &PerceptionSettings,
 ) -> Option<BottomFit> {
+    let edges = BottomEdges::new(gray, opening, (0, 0), s);
+    best_bottom(&edges, prior, k, s).filter(|fit| fit.chamfer_px <= s.bottom_max_chamfer_px)
+}
+
+/// The best bottom circle from `prior` against `edges`, however poorly it matches: `None` only
+/// when too little of it is visible.
+pub(super) fn best_bottom(
+    edges: &BottomEdges,
+    prior: &BottomPrior,
+    k: &Intrinsics,
+    s: &PerceptionSettings,
+) -> Option<BottomFit> {
     let BottomPrior {
         rim,
         centre: c,
@@ -180,11 +217,11 @@ pub fn axis_from_bottom(
     if rim.minor <= 4.0 * margin {
         return None;
     }
-    let distances = interior_distances(gray, opening, s);
     let matcher = Matcher {
-        distances: &distances,
-        width: gray.width() as usize,
-        height: gray.height() as usize,
+        distances: &edges.distances,
+        width: edges.width,
+        height: edges.height,
+        origin: edges.origin,
         k,
         aperture: Ellipse {
             major: rim.major - 2.0 * margin,
@@ -200,7 +237,7 @@ pub fn axis_from_bottom(
     let steps = (search_deg.to_radians() / coarse).ceil() as i32;
     let coarse_match = matcher.search(&prior, steps, coarse, s.bottom_min_visible)?;
     let best = matcher.search(&coarse_match.axis, 10, coarse / 10.0, s.bottom_min_visible)?;
-    (best.chamfer <= s.bottom_max_chamfer_px).then(|| BottomFit {
+    Some(BottomFit {
         axis_camera: best.axis.into(),
         centre_px: best.centre,
         chamfer_px: best.chamfer,

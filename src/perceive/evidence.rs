@@ -70,7 +70,10 @@ impl Evidence {
     /// trust an estimate"): the fit's residual, the mask's agreement, the end face (the image
     /// steps across one outside the ellipse, or the opening mask coincides with the ellipse: a
     /// segmenter's mask is not 20 % too large), the visible and edge-covered parts of the rim,
-    /// and the hypothesis choice; halved when the mask boundary stood in for the edges.
+    /// and the hypothesis choice; halved when the mask boundary stood in for the edges. The
+    /// mask's ramp crosses ½ at an IoU of 0.6: since the end-face fit takes the rim from the
+    /// image, a mask a few pixels off is warned of but barely raises the gross rate (README,
+    /// "Recalibrated for the end-face fit").
     pub fn confidence(&self) -> f64 {
         self.rim_confidence().min(self.hypothesis_choice)
     }

@@ -3,9 +3,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::{
-    BottomFit, BottomPrior, Ellipse, EllipseGeometry, Evidence, Inputs, MIN_RIM_EDGES, Pose,
-    axis_from_bottom, binary, body, body_cues, conic_hypotheses, ellipse_geometry, find_rim,
-    fit_ellipse, hypotheses, image_axis, luminance, side_lines, to_gray,
+    Ellipse, EllipseGeometry, Evidence, Inputs, MIN_RIM_EDGES, Pose, binary, body, body_cues,
+    conic_hypotheses, ellipse_geometry, find_rim, fit_ellipse, hypotheses, image_axis, luminance,
+    side_lines,
 };
 use crate::robot::Intrinsics;
 use crate::settings::{PerceptionSettings, PoseModel};
@@ -239,9 +239,9 @@ fn decide(
 /// Hypotheses closer than this (axes, deg; centres, m) are one answer, whichever is chosen.
 const SAME_HYPOTHESIS: (f64, f64) = (5.0, 0.005);
 
-/// How safely the hypothesis was chosen: 1 when the two agree (a near-frontal view), else a
-/// ramp of the relative score margin through ½ at 0.3.
-fn choice_safety(e: &Estimate) -> f64 {
+/// Whether the two circle-pose hypotheses are one answer (within [`SAME_HYPOTHESIS`]), as on a
+/// near-frontal view.
+pub(super) fn hypotheses_agree(e: &Estimate) -> bool {
     let [a, b] = e.hypotheses.map(|h| h.pose);
     let (axis_a, axis_b) = (
         nalgebra::Vector3::from(a.axis_camera),
@@ -251,7 +251,13 @@ fn choice_safety(e: &Estimate) -> f64 {
     let apart = (nalgebra::Vector3::from(a.opening_camera_m)
         - nalgebra::Vector3::from(b.opening_camera_m))
     .norm();
-    if angle.min(180.0 - angle) < SAME_HYPOTHESIS.0 && apart < SAME_HYPOTHESIS.1 {
+    angle.min(180.0 - angle) < SAME_HYPOTHESIS.0 && apart < SAME_HYPOTHESIS.1
+}
+
+/// How safely the hypothesis was chosen: 1 when the two agree (a near-frontal view), else a
+/// ramp of the relative score margin through ½ at 0.3.
+fn choice_safety(e: &Estimate) -> f64 {
+    if hypotheses_agree(e) {
         return 1.0;
     }
     let (hi, lo) = (
@@ -304,51 +310,6 @@ pub fn perceive(
     estimate.warnings.extend(evidence.warnings());
     estimate.evidence = Some(evidence);
     Ok(estimate)
-}
-
-/// Beyond the paper: the axis of a near-frontal view (ρ above `near_frontal_ratio`) from the
-/// bottom circle. Seen within a few degrees of its axis, the rim leaves the tilt
-/// ill-conditioned (dτ = dρ / sin τ) and its axis can be 10–13° off; the bottom circle, `length`
-/// (m) down the axis of an opening of radius `radius` (m), is shifted against the rim by about
-/// f L tan φ / Z pixels ([`axis_from_bottom`]). The fit searches within
-/// `bottom_search_frontal_deg` of the rim's axis, among the edges inside the rim's ellipse (not
-/// the opening mask, which a segmenter's error moves) and the body mask (not an occluder's). On a match the estimate's axis becomes
-/// the bottom's and the fit is returned; otherwise the estimate is left as it is.
-pub fn frontal_axis(
-    e: &mut Estimate,
-    inputs: &Inputs,
-    k: &Intrinsics,
-    radius: f64,
-    length: f64,
-    s: &PerceptionSettings,
-) -> Option<BottomFit> {
-    if !s.bottom_axis || e.geometry.ratio <= s.near_frontal_ratio {
-        return None;
-    }
-    let gray = to_gray(&luminance(&inputs.rgb, k.response));
-    // Inside the rim and not outside the body: an occluder's edges are not the bottom's.
-    let inside = image::GrayImage::from_fn(gray.width(), gray.height(), |x, y| {
-        let on = e.ellipse.contains(f64::from(x), f64::from(y))
-            && inputs.body.get_pixel(x, y).0[0] > 127;
-        image::Luma([if on { 255 } else { 0 }])
-    });
-    let prior = BottomPrior {
-        rim: e.ellipse,
-        centre: nalgebra::Vector3::from(e.opening_camera_m),
-        axis: nalgebra::Vector3::from(e.axis_camera),
-        radius,
-        length,
-        search_deg: s.bottom_search_frontal_deg,
-    };
-    let fit = axis_from_bottom(&gray, &inside, &prior, k, s)?;
-    e.axis_camera = fit.axis_camera;
-    e.warnings.retain(|w| !w.starts_with("near-frontal view"));
-    e.warnings.push(format!(
-        "near-frontal view (ρ = {:.3}): the axis is the bottom circle's, {:.1}° from the rim's",
-        e.geometry.ratio,
-        fit.correction_rad.to_degrees()
-    ));
-    Some(fit)
 }
 
 /// The naive baseline: a direct ellipse fit to the whole opening-mask contour, the ellipse

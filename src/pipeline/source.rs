@@ -11,7 +11,8 @@ use crate::dispatch::{CaptureResult, DecodeError, DispatchFailure};
 use crate::mission::{Mission, TargetTask};
 use crate::observe::{Target, camera_fk, target_transform};
 use crate::perceive::{
-    BottomPrior, Failure, Inputs, axis_from_bottom, frontal_axis, luminance, perceive, to_gray,
+    BottomPrior, Failure, Inputs, axis_from_bottom, bottom_at_first_look, luminance, perceive,
+    to_gray,
 };
 use crate::report::{PerceptionRecord, PipeMatch};
 
@@ -191,7 +192,7 @@ fn perceive_at(
             }
         } else {
             let (r, length) = (task.cavity.inner_radius, task.cavity.length);
-            record.bottom = frontal_axis(&mut e, &i, k, r, length, s);
+            record.bottom = bottom_at_first_look(&mut e, &i, k, r, length, s);
         }
         Ok(e)
     });

@@ -38,7 +38,8 @@ pub struct PerceptionRecord {
     /// Against the truth: angle between the axes, rad.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axis_error_rad: Option<f64>,
-    /// At a second look, or in a near-frontal view: the bottom circle the axis was fitted from.
+    /// At a second look, in a near-frontal view, or where it chose the circle-pose hypothesis:
+    /// the bottom circle the axis was fitted from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bottom: Option<BottomFit>,
     /// When the platform sent the image alone: how the runner's segmenter found this

@@ -111,8 +111,12 @@ pub struct PerceptionSettings {
     pub fit_end_face: bool,
     /// Beyond the paper: fit the axis from the bottom circle's image, at a second look and in a
     /// near-frontal view (ρ above `near_frontal_ratio`), where the rim leaves the axis
-    /// ill-conditioned.
+    /// ill-conditioned; with `bottom_choice`, also the hypothesis of a tilted view.
     pub bottom_axis: bool,
+    /// Beyond the paper: at a first look of a tilted view, the circle-pose hypothesis whose
+    /// bottom circle matches the image's edges is chosen over the body cues' choice (README,
+    /// "The bottom chooses the hypothesis"). Needs `bottom_axis`.
+    pub bottom_choice: bool,
     /// Largest tilt of the bottom fit away from the prior axis at a second look, deg.
     pub bottom_search_deg: f64,
     /// Largest tilt of the bottom fit away from the rim's axis in a near-frontal view, deg: the
@@ -300,6 +304,7 @@ impl Default for PerceptionSettings {
             paired_rim: false,
             fit_end_face: true,
             bottom_axis: true,
+            bottom_choice: true,
             bottom_search_deg: 8.0,
             bottom_search_frontal_deg: 15.0,
             bottom_max_chamfer_px: 1.0,

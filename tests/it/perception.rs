@@ -6,7 +6,7 @@ use std::path::Path;
 use cylrun::bench::perception::{
     Degradation, Method, PerceptionRun, Record, degrade, evaluate, run_perception_bench, views,
 };
-use cylrun::perceive::{Inputs, frontal_axis, perceive};
+use cylrun::perceive::{Inputs, bottom_at_first_look, perceive};
 use cylrun::report::Outcome;
 use cylrun::robot::Intrinsics;
 use cylrun::settings::PerceptionSettings;
@@ -450,7 +450,7 @@ fn a_near_frontal_view_takes_its_axis_from_the_bottom_circle() {
     };
     let from_rim = axis_error(e.axis_camera);
     assert!(from_rim > 10.0, "the rim alone: {from_rim:.1}°");
-    let fit = frontal_axis(&mut e, &inputs, &k, 0.025, 0.055, &s).expect("a bottom circle");
+    let fit = bottom_at_first_look(&mut e, &inputs, &k, 0.025, 0.055, &s).expect("a bottom circle");
     let from_bottom = axis_error(e.axis_camera);
     assert!(
         from_bottom < 3.0,
@@ -468,6 +468,52 @@ fn a_near_frontal_view_takes_its_axis_from_the_bottom_circle() {
         ..s.clone()
     };
     let mut again = perceive(&inputs, &k, 0.05, 1.2, &off).expect("an estimate");
-    assert!(frontal_axis(&mut again, &inputs, &k, 0.025, 0.055, &off).is_none());
+    assert!(bottom_at_first_look(&mut again, &inputs, &k, 0.025, 0.055, &off).is_none());
     assert!((axis_error(again.axis_camera) - from_rim).abs() < 1e-9);
+}
+
+/// The two circle-pose hypotheses of a tilted view put the bottom circle in different places:
+/// view 215 of seed 1 (clean masks, tilt 4°) has the body cues choose the one 11° off, at no
+/// confidence. The bottom matches the other, which is then chosen, with its axis refined.
+#[test]
+fn the_bottom_circle_chooses_between_the_two_circle_poses() {
+    let k = Intrinsics::default();
+    let s = PerceptionSettings::default();
+    let view = &views(420, 1, &k, &[Degradation::Clean])[215];
+    let (rendered, truth) = view.render(&k);
+    let inputs = Inputs {
+        rgb: rendered.rgb,
+        body: rendered.body[0].clone(),
+        opening: rendered.opening[0].clone(),
+    };
+    let axis_error = |a: [f64; 3]| {
+        let angle = nalgebra::Vector3::from(a).angle(&nalgebra::Vector3::from(truth.axis_camera));
+        angle.min(std::f64::consts::PI - angle).to_degrees()
+    };
+    let mut e = perceive(&inputs, &k, 0.05, 1.2, &s).expect("an estimate");
+    assert!(e.geometry.ratio <= s.near_frontal_ratio, "not near-frontal");
+    let (cues, from_cues) = (e.chosen, axis_error(e.axis_camera));
+    assert!(from_cues > 10.0, "the body cues' choice: {from_cues:.1}°");
+    assert!(e.confidence < s.confidence_min);
+    let fit = bottom_at_first_look(&mut e, &inputs, &k, 0.025, 0.055, &s).expect("a bottom");
+    assert_ne!(e.chosen, cues);
+    let from_bottom = axis_error(e.axis_camera);
+    assert!(from_bottom < 2.0, "{from_bottom:.1}°");
+    assert!(fit.chamfer_px <= s.bottom_max_chamfer_px);
+    assert!(e.confidence >= s.confidence_min, "{}", e.confidence);
+    assert!(
+        e.warnings
+            .iter()
+            .any(|w| w.contains("other circle-pose hypothesis")),
+        "{:?}",
+        e.warnings
+    );
+    // Without the bottom's choice the cues' stands.
+    let off = PerceptionSettings {
+        bottom_choice: false,
+        ..s.clone()
+    };
+    let mut again = perceive(&inputs, &k, 0.05, 1.2, &off).expect("an estimate");
+    assert!(bottom_at_first_look(&mut again, &inputs, &k, 0.025, 0.055, &off).is_none());
+    assert_eq!(again.chosen, cues);
 }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::segmentation::{SegmentRecord, segment_view};
 use super::{CAVITY, Degradation, View, degrade, views};
 use crate::bench::BenchError;
-use crate::perceive::{Estimate, Evidence, Inputs, frontal_axis, perceive, perceive_naive};
+use crate::perceive::{Estimate, Evidence, Inputs, bottom_at_first_look, perceive, perceive_naive};
 use crate::robot::{Intrinsics, Response};
 use crate::segment::Segmenter;
 use crate::settings::{PerceptionSettings, PoseModel};
@@ -117,7 +117,7 @@ fn cylrun_method(
 ) -> Result<Estimate, crate::perceive::Failure> {
     let (inner, outer, length) = CAVITY;
     let mut e = perceive(inputs, k, 2.0 * inner, outer / inner, s)?;
-    frontal_axis(&mut e, inputs, k, inner, length, s);
+    bottom_at_first_look(&mut e, inputs, k, inner, length, s);
     Ok(e)
 }
 
