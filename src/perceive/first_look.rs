@@ -88,20 +88,8 @@ struct Look<'a> {
 }
 
 impl Look<'_> {
-    /// The bottom circle matched from `centre` and `axis` within `search_deg`, if within
-    /// `bottom_max_chamfer_px`.
-    fn fit(
-        &self,
-        e: &Estimate,
-        centre: [f64; 3],
-        axis: [f64; 3],
-        search_deg: f64,
-    ) -> Option<BottomFit> {
-        self.best(e, centre, axis, search_deg)
-            .filter(|fit| fit.chamfer_px <= self.s.bottom_max_chamfer_px)
-    }
-
-    /// [`Look::fit`] without the chamfer gate.
+    /// The best bottom circle from `centre` and `axis` within `search_deg`, however poorly it
+    /// matches (`None` when too little of it is visible).
     fn best(
         &self,
         e: &Estimate,
@@ -129,12 +117,14 @@ impl Look<'_> {
 /// error moves) and the body mask (not an occluder's). On a match the estimate's axis becomes
 /// the bottom's; otherwise the estimate is left as it is.
 fn frontal_axis(e: &mut Estimate, look: &Look<'_>) -> Option<BottomFit> {
-    let fit = look.fit(
-        e,
-        e.opening_camera_m,
-        e.axis_camera,
-        look.s.bottom_search_frontal_deg,
-    )?;
+    let fit = look
+        .best(
+            e,
+            e.opening_camera_m,
+            e.axis_camera,
+            look.s.bottom_search_frontal_deg,
+        )
+        .filter(|fit| fit.chamfer_px <= look.s.bottom_max_chamfer_px)?;
     e.axis_camera = fit.axis_camera;
     e.warnings.retain(|w| !w.starts_with("near-frontal view"));
     e.warnings.push(format!(

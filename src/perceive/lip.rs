@@ -70,12 +70,35 @@ impl Ray<'_> {
 /// `rays`: per ray the weaker of its two opposite steps, the median over the rays, in the
 /// stronger polarity.
 fn face_strength(rays: &[Ray<'_>], inner: f64, outer: f64) -> f64 {
+    face(rays, inner, outer, false)
+}
+
+/// Like [`face_strength`], but the outer boundary may step either way: a backdrop brighter
+/// than the end face steps the same way as the lip (dark cavity, grey face, white wall), and
+/// the face is still there. What an ellipse on the outer edge lacks is the second boundary
+/// at all (beyond it, ×r, lies the backdrop), whichever its sign. The evidence's measure; the
+/// lip test keeps the opposite steps, which tell the two boundaries apart.
+fn face_boundaries(rays: &[Ray<'_>], inner: f64, outer: f64) -> f64 {
+    face(rays, inner, outer, true)
+}
+
+/// Per ray the weaker of the steps at `inner` and at `outer` (the latter opposite, or of
+/// `either` sign), the median over the rays, in the stronger polarity at `inner`.
+fn face(rays: &[Ray<'_>], inner: f64, outer: f64, either: bool) -> f64 {
     [1.0, -1.0]
         .into_iter()
         .map(|sign| {
             let mut per_ray: Vec<f64> = rays
                 .iter()
-                .map(|r| r.step_near(inner, sign).min(r.step_near(outer, -sign)))
+                .map(|r| {
+                    let opposite = r.step_near(outer, -sign);
+                    let beyond = if either {
+                        opposite.max(r.step_near(outer, sign))
+                    } else {
+                        opposite
+                    };
+                    r.step_near(inner, sign).min(beyond)
+                })
                 .collect();
             per_ray.sort_by(f64::total_cmp);
             per_ray.get(per_ray.len() / 2).copied().unwrap_or(0.0)
@@ -131,28 +154,6 @@ pub(super) fn face_steps(
             face_boundaries(&rays, 1.0 / ratio, 1.0),
         )
     })
-}
-
-/// Like [`face_strength`], but the outer boundary may step either way: a backdrop brighter
-/// than the end face steps the same way as the lip (dark cavity, grey face, white wall), and
-/// the face is still there. What an ellipse on the outer edge lacks is the second boundary
-/// at all (beyond it, ×r, lies the backdrop), whichever its sign. The evidence's measure; the
-/// lip test keeps the opposite steps, which tell the two boundaries apart.
-fn face_boundaries(rays: &[Ray<'_>], inner: f64, outer: f64) -> f64 {
-    [1.0, -1.0]
-        .into_iter()
-        .map(|sign| {
-            let mut per_ray: Vec<f64> = rays
-                .iter()
-                .map(|r| {
-                    let beyond = r.step_near(outer, 1.0).max(r.step_near(outer, -1.0));
-                    r.step_near(inner, sign).min(beyond)
-                })
-                .collect();
-            per_ray.sort_by(f64::total_cmp);
-            per_ray.get(per_ray.len() / 2).copied().unwrap_or(0.0)
-        })
-        .fold(0.0, f64::max)
 }
 
 /// Whether `e` is the wall's outer edge rather than the lip: the face it bounds from outside
