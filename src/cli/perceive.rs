@@ -124,8 +124,8 @@ fn print_human(e: &Estimate) {
         );
     }
     println!(
-        "decided by   {} (Q_side {:.2}), confidence {:.2}",
-        e.cue, e.side_quality, e.confidence
+        "decided by   {} (strength {:.2}; hypotheses scored by {}, Q_side {:.2}), confidence {:.2}",
+        e.decided_by.cue, e.decided_by.strength, e.cue, e.side_quality, e.confidence
     );
     for w in &e.warnings {
         println!("warning      {w}");

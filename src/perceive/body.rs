@@ -231,3 +231,87 @@ pub fn side_lines(
     let quality = (support + straightness + parallel) / 3.0;
     Some((d, quality, [first, second]))
 }
+
+/// How much of the body mask's outline the image bears out: the fraction of its boundary
+/// pixels, away from the rim's end face (the rim's ellipse × `outer_over_inner`, grown by
+/// [`END_FACE_MARGIN_PX`]) and from the image's border, within [`EDGE_NEAR_PX`] of an edge of
+/// `gray` (Canny, the rim's thresholds). A mask the segmenter painted where no tube is, or one
+/// mirrored, has its outline on the plain backdrop. `None` when fewer than
+/// [`MIN_OUTLINE_PX`] such pixels remain (the body hardly reaches past the end face).
+pub fn outline_support(
+    gray: &GrayImage,
+    body_mask: &GrayImage,
+    rim: &Ellipse,
+    outer_over_inner: f64,
+    s: &PerceptionSettings,
+) -> Option<f64> {
+    let (w, h) = body_mask.dimensions();
+    let face = Ellipse {
+        major: rim.major * outer_over_inner + 2.0 * END_FACE_MARGIN_PX,
+        minor: rim.minor * outer_over_inner + 2.0 * END_FACE_MARGIN_PX,
+        ..*rim
+    };
+    let on = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && x < i64::from(w)
+            && y < i64::from(h)
+            && body_mask.get_pixel(x as u32, y as u32).0[0] > 127
+    };
+    let border = i64::from(EDGE_NEAR_PX) + 1;
+    let outline: Vec<(u32, u32)> = body_mask
+        .enumerate_pixels()
+        .filter(|&(x, y, p)| {
+            let (xi, yi) = (i64::from(x), i64::from(y));
+            p.0[0] > 127
+                && xi >= border
+                && yi >= border
+                && xi < i64::from(w) - border
+                && yi < i64::from(h) - border
+                && [(1, 0), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .any(|(dx, dy)| !on(xi + dx, yi + dy))
+                && !face.contains(f64::from(x), f64::from(y))
+        })
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    if outline.len() < MIN_OUTLINE_PX {
+        return None;
+    }
+    let reach = EDGE_NEAR_PX + 2;
+    let (x0, y0) = outline
+        .iter()
+        .fold((u32::MAX, u32::MAX), |a, p| (a.0.min(p.0), a.1.min(p.1)));
+    let (x1, y1) = outline
+        .iter()
+        .fold((0, 0), |a, p| (a.0.max(p.0), a.1.max(p.1)));
+    let (x0, y0) = (x0.saturating_sub(reach), y0.saturating_sub(reach));
+    let (x1, y1) = ((x1 + reach + 1).min(w), (y1 + reach + 1).min(h));
+    let crop = image::imageops::crop_imm(gray, x0, y0, x1 - x0, y1 - y0).to_image();
+    let edges = imageproc::edges::canny(&crop, s.canny_low, s.canny_high.max(s.canny_low));
+    let near = i64::from(EDGE_NEAR_PX);
+    let supported = outline
+        .iter()
+        .filter(|&&(x, y)| {
+            let (cx, cy) = (i64::from(x - x0), i64::from(y - y0));
+            (-near..=near).any(|dy| {
+                (-near..=near).any(|dx| {
+                    let (px, py) = (cx + dx, cy + dy);
+                    px >= 0
+                        && py >= 0
+                        && px < i64::from(edges.width())
+                        && py < i64::from(edges.height())
+                        && edges.get_pixel(px as u32, py as u32).0[0] > 0
+                })
+            })
+        })
+        .count();
+    Some(supported as f64 / outline.len() as f64)
+}
+
+/// How far outside the end face's outer edge the outline is looked at, px.
+const END_FACE_MARGIN_PX: f64 = 3.0;
+/// How near an edge an outline pixel must be to count as borne out, px.
+const EDGE_NEAR_PX: u32 = 2;
+/// Fewer outline pixels than this past the end face: no verdict.
+const MIN_OUTLINE_PX: usize = 20;

@@ -8,8 +8,8 @@
 use nalgebra::Vector3;
 
 use super::{
-    BottomFit, BottomPrior, Estimate, Failure, Inputs, axis_from_bottom, bottom_at_first_look,
-    luminance, perceive, to_gray,
+    BottomFit, BottomPrior, Cue, DecidedBy, Estimate, Failure, Inputs, axis_from_bottom,
+    bottom_at_first_look, luminance, perceive, to_gray,
 };
 use crate::robot::Intrinsics;
 use crate::settings::PerceptionSettings;
@@ -50,14 +50,9 @@ pub fn estimate(
 ) -> Result<Perceived, Failure> {
     let (r, outer) = (cavity.inner_radius_m, cavity.outer_radius_m);
     let mut e = perceive(inputs, k, 2.0 * r, outer / r, s)?;
-    let Some(length) = cavity.length_m else {
-        return Ok(Perceived {
-            estimate: e,
-            bottom: None,
-        });
-    };
-    let bottom = match prior_axis.filter(|_| s.bottom_axis) {
-        Some(axis) => {
+    let bottom = match (cavity.length_m, prior_axis.filter(|_| s.bottom_axis)) {
+        (None, _) => None,
+        (Some(length), Some(axis)) => {
             let prior = BottomPrior {
                 rim: e.ellipse,
                 centre: Vector3::from(e.opening_camera_m),
@@ -71,6 +66,10 @@ pub fn estimate(
             match &fit {
                 Some(fit) => {
                     e.axis_camera = fit.axis_camera;
+                    e.decided_by = DecidedBy {
+                        cue: Cue::Bottom,
+                        strength: 1.0,
+                    };
                     // The axis is the bottom's, not one of the rim's two hypotheses.
                     if let Some(evidence) = &e.evidence {
                         e.confidence = evidence.rim_confidence();
@@ -82,8 +81,14 @@ pub fn estimate(
             }
             fit
         }
-        None => bottom_at_first_look(&mut e, inputs, k, r, length, s),
+        (Some(length), None) => bottom_at_first_look(&mut e, inputs, k, r, length, s),
     };
+    if e.decided_by.strength < s.confidence_min {
+        e.warnings.push(format!(
+            "the {} cue decided the axis weakly (strength {:.2})",
+            e.decided_by.cue, e.decided_by.strength
+        ));
+    }
     Ok(Perceived {
         estimate: e,
         bottom,

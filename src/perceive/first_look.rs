@@ -6,17 +6,10 @@
 use nalgebra::Vector3;
 
 use super::bottom::{BottomEdges, best_bottom};
-use super::front_end::hypotheses_agree;
-use super::{BottomFit, BottomPrior, Estimate, Inputs, luminance, to_gray};
+use super::front_end::{hypotheses_agree, near_frontal};
+use super::{BottomFit, BottomPrior, Cue, DecidedBy, Estimate, Inputs, luminance, to_gray};
 use crate::robot::Intrinsics;
 use crate::settings::PerceptionSettings;
-
-/// How far each hypothesis's bottom is searched from its axis, deg: enough for its own error
-/// (the rim's axis is within a degree or two on a sound fit), far less than the two
-/// hypotheses are apart (about twice the tilt).
-const CHOICE_SEARCH_DEG: f64 = 3.0;
-/// How much better one hypothesis's bottom must match (chamfer, px) to settle the choice.
-const CHOICE_RATIO: f64 = 2.0;
 
 /// The bottom's word on `e` at a first look, for a cavity of radius `radius` and depth
 /// `length` (m): a near-frontal view's axis ([`frontal_axis`]), or a tilted view's choice of
@@ -29,8 +22,9 @@ pub fn bottom_at_first_look(
     length: f64,
     s: &PerceptionSettings,
 ) -> Option<BottomFit> {
-    let frontal = e.geometry.ratio > s.near_frontal_ratio;
-    let choosing = s.bottom_choice && !hypotheses_agree(e) && length * tilt(e).tan() <= radius;
+    let frontal = near_frontal(e, s);
+    let choosing =
+        s.bottom_choice && !hypotheses_agree(e, &s.decision) && length * tilt(e).tan() <= radius;
     if !s.bottom_axis || !(frontal || choosing) {
         return None;
     }
@@ -114,18 +108,72 @@ impl Look<'_> {
 /// the bottom circle is shifted against the rim by about f L tan φ / Z pixels
 /// ([`axis_from_bottom`]). The fit searches within `bottom_search_frontal_deg` of the rim's
 /// axis, among the edges inside the rim's ellipse (not the opening mask, which a segmenter's
-/// error moves) and the body mask (not an occluder's). On a match the estimate's axis becomes
-/// the bottom's; otherwise the estimate is left as it is.
+/// error moves) and the body mask (not an occluder's). When the two circle-pose hypotheses
+/// differ, the search runs from each, and the bottom must tell them apart: its two fits agree
+/// (within `decision.same_axis_deg`), or one matches `decision.bottom_choice_ratio` times
+/// better (a fit found only near the wrong hypothesis's axis is no verdict: a body mask
+/// that chose it shapes the bottom's search region too). On a match the estimate's axis
+/// becomes the bottom's; otherwise the estimate is left as it is.
 fn frontal_axis(e: &mut Estimate, look: &Look<'_>) -> Option<BottomFit> {
-    let fit = look
-        .best(
+    let max = look.s.bottom_max_chamfer_px;
+    let from = |pose: &super::Pose| {
+        look.best(
             e,
-            e.opening_camera_m,
-            e.axis_camera,
+            pose.opening_camera_m,
+            pose.axis_camera,
             look.s.bottom_search_frontal_deg,
         )
-        .filter(|fit| fit.chamfer_px <= look.s.bottom_max_chamfer_px)?;
+    };
+    let chosen = from(&e.hypotheses[e.chosen].pose);
+    let (winner, fit) = if hypotheses_agree(e, &look.s.decision) || !look.s.bottom_choice {
+        (e.chosen, chosen.filter(|fit| fit.chamfer_px <= max)?)
+    } else {
+        let other = from(&e.hypotheses[1 - e.chosen].pose);
+        let fits = [chosen, other];
+        let same = match fits {
+            [Some(a), Some(b)] => {
+                let angle = Vector3::from(a.axis_camera).angle(&Vector3::from(b.axis_camera));
+                angle.to_degrees() < look.s.decision.same_axis_deg
+            }
+            _ => false,
+        };
+        // Index 0 is the chosen hypothesis's search, 1 the other's.
+        let better = if same {
+            Some(usize::from(
+                fits[1].map(|f| f.chamfer_px) < fits[0].map(|f| f.chamfer_px),
+            ))
+        } else {
+            bottom_verdict(fits, max, look.s.decision.bottom_choice_ratio)
+        }?;
+        let fit = fits[better].filter(|fit| fit.chamfer_px <= max)?;
+        // Both searches found the one bottom: the hypothesis nearer its axis is the cavity.
+        let off = |h: usize| {
+            Vector3::from(e.hypotheses[h].pose.axis_camera).angle(&Vector3::from(fit.axis_camera))
+        };
+        let winner = match (same, better) {
+            (true, _) => usize::from(off(1) < off(0)),
+            (false, 0) => e.chosen,
+            (false, _) => 1 - e.chosen,
+        };
+        (winner, fit)
+    };
+    if winner != e.chosen {
+        e.warnings.push(format!(
+            "the bottom circle matches the other circle-pose hypothesis ({:.2} px): it was chosen over the body cues' choice",
+            fit.chamfer_px
+        ));
+        e.chosen = winner;
+        e.opening_camera_m = e.hypotheses[winner].pose.opening_camera_m;
+    }
     e.axis_camera = fit.axis_camera;
+    e.decided_by = DecidedBy {
+        cue: Cue::Bottom,
+        strength: 1.0,
+    };
+    if let Some(evidence) = e.evidence.as_mut() {
+        evidence.hypothesis_choice = e.decided_by.strength;
+        e.confidence = evidence.confidence();
+    }
     e.warnings.retain(|w| !w.starts_with("near-frontal view"));
     e.warnings.push(format!(
         "near-frontal view (ρ = {:.3}): the axis is the bottom circle's, {:.1}° from the rim's",
@@ -136,8 +184,9 @@ fn frontal_axis(e: &mut Estimate, look: &Look<'_>) -> Option<BottomFit> {
 }
 
 /// A tilted view whose two circle-pose hypotheses differ: each puts the bottom circle
-/// somewhere else, so each is matched within [`CHOICE_SEARCH_DEG`] of its own axis. When one
-/// matches (within `bottom_max_chamfer_px`) [`CHOICE_RATIO`] times better than the other,
+/// somewhere else, so each is matched within `decision.bottom_choice_search_deg` of its own
+/// axis. When one matches (within `bottom_max_chamfer_px`) `decision.bottom_choice_ratio`
+/// times better than the other,
 /// the bottom has chosen. Agreeing with the body cues, the choice is safe (1). Disagreeing,
 /// the bottom's hypothesis is taken, and the choice's safety is what the cues' was not
 /// (1 − theirs): a bottom that overturns a sure cue leaves the estimate unconfident, one that
@@ -154,14 +203,22 @@ fn hypothesis_by_bottom(e: &mut Estimate, look: &Look<'_>) -> Option<BottomFit> 
             e,
             h.pose.opening_camera_m,
             h.pose.axis_camera,
-            CHOICE_SEARCH_DEG,
+            look.s.decision.bottom_choice_search_deg,
         )
     });
-    let winner = bottom_verdict([a, b], look.s.bottom_max_chamfer_px)?;
+    let winner = bottom_verdict(
+        [a, b],
+        look.s.bottom_max_chamfer_px,
+        look.s.decision.bottom_choice_ratio,
+    )?;
     let fit = [a, b][winner]?;
     let evidence = e.evidence.as_mut()?;
     evidence.hypothesis_choice =
         choice_after_bottom(winner == e.chosen, evidence.hypothesis_choice);
+    e.decided_by = DecidedBy {
+        cue: Cue::Bottom,
+        strength: evidence.hypothesis_choice,
+    };
     if winner != e.chosen {
         e.warnings.push(format!(
             "the bottom circle matches the other circle-pose hypothesis ({:.2} px against {:.2}): it was chosen over the body cues' choice",
@@ -179,11 +236,11 @@ fn hypothesis_by_bottom(e: &mut Estimate, look: &Look<'_>) -> Option<BottomFit> 
 }
 
 /// Which hypothesis's bottom match settles the choice: the one within `max_chamfer_px`
-/// [`CHOICE_RATIO`] times better than the other; none when either is unseen or they match alike.
-fn bottom_verdict(fits: [Option<BottomFit>; 2], max_chamfer_px: f64) -> Option<usize> {
+/// `ratio` times better than the other; none when either is unseen or they match alike.
+fn bottom_verdict(fits: [Option<BottomFit>; 2], max_chamfer_px: f64, ratio: f64) -> Option<usize> {
     let [a, b] = fits.map(|f| f.map(|f| f.chamfer_px));
     let (a, b) = (a?, b?);
-    let decisive = |win: f64, lose: f64| win <= max_chamfer_px && win * CHOICE_RATIO <= lose;
+    let decisive = |win: f64, lose: f64| win <= max_chamfer_px && win * ratio <= lose;
     if decisive(a, b) {
         Some(0)
     } else if decisive(b, a) {
@@ -220,12 +277,18 @@ mod tests {
 
     #[test]
     fn the_bottom_decides_only_on_a_clear_match() {
-        assert_eq!(bottom_verdict([matched(0.3), matched(1.2)], 1.0), Some(0));
-        assert_eq!(bottom_verdict([matched(2.0), matched(0.9)], 1.0), Some(1));
+        assert_eq!(
+            bottom_verdict([matched(0.3), matched(1.2)], 1.0, 2.0),
+            Some(0)
+        );
+        assert_eq!(
+            bottom_verdict([matched(2.0), matched(0.9)], 1.0, 2.0),
+            Some(1)
+        );
         // Alike, too poor, or one unseen: no verdict.
-        assert_eq!(bottom_verdict([matched(0.5), matched(0.8)], 1.0), None);
-        assert_eq!(bottom_verdict([matched(1.2), matched(3.0)], 1.0), None);
-        assert_eq!(bottom_verdict([matched(0.2), None], 1.0), None);
+        assert_eq!(bottom_verdict([matched(0.5), matched(0.8)], 1.0, 2.0), None);
+        assert_eq!(bottom_verdict([matched(1.2), matched(3.0)], 1.0, 2.0), None);
+        assert_eq!(bottom_verdict([matched(0.2), None], 1.0, 2.0), None);
     }
 
     #[test]

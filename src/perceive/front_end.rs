@@ -5,12 +5,13 @@ use serde::{Deserialize, Serialize};
 use super::{
     Ellipse, EllipseGeometry, Evidence, Failure, Inputs, MIN_RIM_EDGES, Pose, binary, body,
     body_cues, conic_hypotheses, ellipse_geometry, find_rim, fit_ellipse, hypotheses, image_axis,
-    luminance, side_lines,
+    luminance, outline_support, side_lines, to_gray,
 };
 use crate::robot::Intrinsics;
-use crate::settings::{PerceptionSettings, PoseModel};
+use crate::settings::{DecisionSettings, PerceptionSettings, PoseModel};
 
-/// Which cue decided between the two hypotheses (eq:disambiguation).
+/// A cue that settles what the rim leaves open: which of the two circle-pose hypotheses is the
+/// cavity (eq:disambiguation) and, seen near-frontally, its axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Cue {
@@ -18,6 +19,10 @@ pub enum Cue {
     SideLines,
     /// The body cues (eq:body_cues).
     Body,
+    /// The rim alone: its two hypotheses are one answer (within 5° and 5 mm).
+    Rim,
+    /// The bottom circle `length` down the axis (beyond the paper: `perceive::first_look`).
+    Bottom,
 }
 
 impl std::fmt::Display for Cue {
@@ -25,8 +30,21 @@ impl std::fmt::Display for Cue {
         f.write_str(match self {
             Self::SideLines => "side_lines",
             Self::Body => "body",
+            Self::Rim => "rim",
+            Self::Bottom => "bottom",
         })
     }
+}
+
+/// The cue that decided an estimate's axis, and how strongly: the strength bounds the
+/// estimate's confidence ([`Evidence::hypothesis_choice`]), so a weak cue never decides with
+/// full confidence.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct DecidedBy {
+    /// The cue.
+    pub cue: Cue,
+    /// Its strength in [0, 1] (see [`Cue`]'s variants for how each is measured).
+    pub strength: f64,
 }
 
 /// One scored hypothesis.
@@ -63,8 +81,11 @@ pub struct Estimate {
     pub hypotheses: [Scored; 2],
     /// Index of the selected one.
     pub chosen: usize,
-    /// Which cue decided: `side_lines` or `body`.
+    /// Which cue scored the hypotheses (eq:disambiguation): `side_lines` or `body`.
     pub cue: Cue,
+    /// The cue that decided the axis in the end, with its strength: the hypotheses' scoring
+    /// cue, the rim when its hypotheses agree, or the bottom circle.
+    pub decided_by: DecidedBy,
     /// Q_side of the line pair (0 without one).
     pub side_quality: f64,
     /// Confidence in [0, 1]: the weakest term of the rim's evidence and of the hypothesis
@@ -166,6 +187,13 @@ fn decide(
     let chosen = usize::from(scored[1].score > scored[0].score);
     let (hi, lo) = (scored[chosen].score, scored[1 - chosen].score);
     let margin = ((hi - lo) / hi.abs().max(1e-9)).clamp(0.0, 1.0);
+    // How far the body reaches past the rim: its centroid's offset from the rim's centre, in
+    // rim diameters.
+    let reach = (b.center.0 - ellipse.u).hypot(b.center.1 - ellipse.v) / ellipse.major.max(1.0);
+    // How much of the body mask's outline the image bears out: both cues read the mask.
+    let gray = to_gray(&luminance(&inputs.rgb, k.response));
+    let outline = outline_support(&gray, &body_mask, &ellipse, outer_over_inner, s)
+        .map_or(1.0, |support| s.decision.outline_strength(support));
     let mut confidence = ellipse_score * (0.5 + 0.5 * margin);
     if geometry.ratio > s.near_frontal_ratio {
         warnings.push(format!(
@@ -175,16 +203,25 @@ fn decide(
         confidence *= 0.5;
     }
     let best = scored[chosen].pose;
+    let cue = if use_side && side.is_some() {
+        Cue::SideLines
+    } else {
+        Cue::Body
+    };
     Ok(Estimate {
         ellipse,
         ellipse_score,
         geometry,
         hypotheses: scored,
         chosen,
-        cue: if use_side && side.is_some() {
-            Cue::SideLines
-        } else {
-            Cue::Body
+        cue,
+        decided_by: DecidedBy {
+            cue,
+            strength: match cue {
+                Cue::Body => s.decision.reach_strength(reach).min(outline),
+                _ => outline,
+            }
+            .min(s.decision.margin_strength(margin)),
         },
         side_quality,
         confidence,
@@ -195,12 +232,16 @@ fn decide(
     })
 }
 
-/// Hypotheses closer than this (axes, deg; centres, m) are one answer, whichever is chosen.
-const SAME_HYPOTHESIS: (f64, f64) = (5.0, 0.005);
+/// Whether the view is near-frontal: ρ above `near_frontal_ratio`, or the rim's axes closer
+/// than `decision.unresolved_tilt_px` (a tilt the ellipse cannot resolve).
+pub(super) fn near_frontal(e: &Estimate, s: &PerceptionSettings) -> bool {
+    e.geometry.ratio > s.near_frontal_ratio
+        || e.ellipse.major - e.ellipse.minor < s.decision.unresolved_tilt_px
+}
 
-/// Whether the two circle-pose hypotheses are one answer (within [`SAME_HYPOTHESIS`]), as on a
-/// near-frontal view.
-pub(super) fn hypotheses_agree(e: &Estimate) -> bool {
+/// Whether the two circle-pose hypotheses are one answer (within `decision.same_axis_deg` and
+/// `decision.same_centre_m`), as on a near-frontal view.
+pub(super) fn hypotheses_agree(e: &Estimate, s: &DecisionSettings) -> bool {
     let [a, b] = e.hypotheses.map(|h| h.pose);
     let (axis_a, axis_b) = (
         nalgebra::Vector3::from(a.axis_camera),
@@ -210,21 +251,30 @@ pub(super) fn hypotheses_agree(e: &Estimate) -> bool {
     let apart = (nalgebra::Vector3::from(a.opening_camera_m)
         - nalgebra::Vector3::from(b.opening_camera_m))
     .norm();
-    angle.min(180.0 - angle) < SAME_HYPOTHESIS.0 && apart < SAME_HYPOTHESIS.1
+    angle.min(180.0 - angle) < s.same_axis_deg && apart < s.same_centre_m
 }
 
-/// How safely the hypothesis was chosen: 1 when the two agree (a near-frontal view), else a
-/// ramp of the relative score margin through ½ at 0.3.
-fn choice_safety(e: &Estimate) -> f64 {
-    if hypotheses_agree(e) {
-        return 1.0;
+/// What decided the rim's estimate. In a near-frontal view ([`near_frontal`]) the rim, whose
+/// tilt is ill-conditioned there, as strong as `decision.near_frontal_rim` (the bottom circle
+/// may take over: `first_look`); else the rim when its two hypotheses agree; else the cue that
+/// scored them ([`decide`]): the weakest of its relative score margin
+/// ([`DecisionSettings::margin_strength`]) and how well the image bears the body mask's
+/// outline out ([`DecisionSettings::outline_strength`]), for the body also how far it reaches
+/// past the rim ([`DecisionSettings::reach_strength`]).
+fn decided_by(e: &Estimate, s: &PerceptionSettings) -> DecidedBy {
+    if near_frontal(e, s) {
+        DecidedBy {
+            cue: Cue::Rim,
+            strength: s.decision.near_frontal_rim,
+        }
+    } else if hypotheses_agree(e, &s.decision) {
+        DecidedBy {
+            cue: Cue::Rim,
+            strength: 1.0,
+        }
+    } else {
+        e.decided_by
     }
-    let (hi, lo) = (
-        e.hypotheses[e.chosen].score,
-        e.hypotheses[1 - e.chosen].score,
-    );
-    let margin = ((hi - lo) / hi.abs().max(1e-9)).clamp(0.0, 1.0);
-    ((margin - 0.15) / 0.3).clamp(0.0, 1.0)
 }
 
 /// Estimates the opening of diameter `d` (m; `outer_over_inner` is the wall's outer/inner
@@ -258,7 +308,8 @@ pub fn perceive(
     };
     let mut estimate = decide(rim.ellipse, rim.score, sought, s)?;
     let mut evidence = rim.evidence;
-    evidence.hypothesis_choice = choice_safety(&estimate);
+    estimate.decided_by = decided_by(&estimate, s);
+    evidence.hypothesis_choice = estimate.decided_by.strength;
     evidence.from_mask_boundary = rim.from_mask_boundary;
     estimate.confidence = evidence.confidence();
     if rim.from_mask_boundary {

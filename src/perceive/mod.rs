@@ -31,7 +31,7 @@ mod rim;
 mod rings;
 mod score;
 
-pub use body::{Body, Line, body, body_cues, side_lines};
+pub use body::{Body, Line, body, body_cues, outline_support, side_lines};
 pub use bottom::{BottomFit, BottomPrior, axis_from_bottom};
 pub use edges::{Luminance, luminance, subpixel, to_gray};
 pub use ellipse::{Conic, Ellipse, fit_ellipse};
@@ -39,7 +39,7 @@ pub use estimate::{Cavity, Perceived, estimate};
 pub use evidence::{Evidence, LEAK_FRACTION, MASK_DISAGREES_IOU, PARTIAL_RIM};
 pub use failure::Failure;
 pub use first_look::bottom_at_first_look;
-pub use front_end::{Cue, Estimate, Scored, perceive, perceive_naive};
+pub use front_end::{Cue, DecidedBy, Estimate, Scored, perceive, perceive_naive};
 pub use input::Inputs;
 pub use mask::{binary, fill_holes, refine_mask, rim_band};
 pub use overlay::{band_overlay, estimate_overlay};

@@ -6,6 +6,7 @@
 //! once; only `mission` and `cli` see the DSL types.
 
 mod bench;
+mod decision;
 mod direction;
 mod dispatch;
 mod execution;
@@ -19,9 +20,10 @@ mod visibility;
 mod weights;
 
 pub use bench::{BenchCavity, BenchSettings};
+pub use decision::DecisionSettings;
 pub use direction::Direction;
 pub use dispatch::{DispatchMode, DispatchSettings};
-pub use execution::{ExecutionSettings, MaskFaults, MaskSource};
+pub use execution::{ExecutionSettings, MaskFaultKind, MaskFaults, MaskSource};
 pub use perception::{PerceptionSettings, PoseModel};
 pub use planner::PlannerSettings;
 pub use problem::{Problem, ProblemKind, Problems};

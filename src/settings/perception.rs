@@ -126,6 +126,9 @@ pub struct PerceptionSettings {
     pub bottom_max_chamfer_px: f64,
     /// Smallest fraction of the bottom circle the rim must leave visible.
     pub bottom_min_visible: f64,
+    /// How strongly each cue decides what the rim leaves open (the strength bounds the
+    /// confidence).
+    pub decision: super::DecisionSettings,
     /// The learned segmenter that turns an image into masks (README, "Segmentation from the
     /// RGB image"); model paths relative to the spec. Used when the simulated camera's
     /// `execution.masks` is `segmenter`.
@@ -256,6 +259,7 @@ impl PerceptionSettings {
             "near_frontal_ratio",
             "a ratio in (0, 1]",
         );
+        out.nested("decision", self.decision.validate());
         if let Some(segmenter) = &self.segmenter {
             out.nested("segmenter", segmenter.validate());
         }
@@ -309,6 +313,7 @@ impl Default for PerceptionSettings {
             bottom_search_frontal_deg: 15.0,
             bottom_max_chamfer_px: 1.0,
             bottom_min_visible: 0.3,
+            decision: super::DecisionSettings::default(),
             segmenter: None,
         }
     }
