@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::{Exit, Failure};
+use crate::bench::Split;
 use crate::bench::perception::{
     Degradation, PerceptionRun, camera_line, headline, markdown, reliability, rows,
     run_perception_bench, segmentation_markdown, tails,
@@ -24,6 +25,11 @@ pub struct BenchPerceptionArgs {
     /// Seed of the views.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Draw the views from a split: `tune` (where settings are chosen) or `heldout` (where
+    /// results are reported), disjoint in seeds, backdrop and light; the seed is then within
+    /// the split's stream.
+    #[arg(long, value_enum)]
+    pub split: Option<Split>,
     /// Output folder.
     #[arg(long, default_value = "reports/bench_perception")]
     pub out: PathBuf,
@@ -109,6 +115,7 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
     let run = PerceptionRun {
         n: args.n,
         seed: args.seed,
+        split: args.split,
         camera: &k,
         degradations: &degradations,
         confidence_min,
@@ -128,6 +135,7 @@ pub fn run(args: &BenchPerceptionArgs) -> Result<Exit, Failure> {
         "cylrun_version": env!("CARGO_PKG_VERSION"),
         "views": args.n,
         "seed": args.seed,
+        "split": args.split,
         "camera": k,
         "image_formation": camera_line(&run),
         "jobs": jobs,

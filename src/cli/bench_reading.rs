@@ -20,6 +20,10 @@ pub struct BenchReadingArgs {
     /// Seed of the views.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Draw the views from a split: `tune` (where settings are chosen) or `heldout` (where
+    /// results are reported), disjoint in seeds, backdrop and light.
+    #[arg(long, value_enum)]
+    pub split: Option<crate::bench::Split>,
     /// Output folder.
     #[arg(long, default_value = "reports/bench_reading")]
     pub out: PathBuf,
@@ -46,7 +50,7 @@ pub fn run(args: &BenchReadingArgs) -> Result<Exit, Failure> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let counter = super::progress::Counter::new(args.n as u64, "views");
     let tick = || counter.tick();
-    let bench = run_reading_bench(args.n, args.seed, &k, jobs, &tick)?;
+    let bench = run_reading_bench(args.n, args.seed, args.split, &k, jobs, &tick)?;
     counter.finish();
     let text = reading_markdown(&bench.records, args.n, args.seed);
     print!("{text}");
@@ -54,6 +58,7 @@ pub fn run(args: &BenchReadingArgs) -> Result<Exit, Failure> {
         "cylrun_version": env!("CARGO_PKG_VERSION"),
         "views": args.n,
         "seed": args.seed,
+        "split": args.split,
         "camera": k,
         "readable_px": READABLE_PX,
         "jobs": jobs,

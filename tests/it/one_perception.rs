@@ -25,7 +25,7 @@ fn vector(v: &serde_json::Value) -> Vector3<f64> {
 fn every_command_gives_the_same_estimate_for_the_same_image() {
     let k = Intrinsics::default();
     let s = PerceptionSettings::default();
-    let view = &views(420, 2, &k, &[])[232];
+    let view = &views(420, 2, None, &k, &[])[232];
     let (rendered, truth) = view.render(&k);
     let inputs = Inputs {
         rgb: rendered.rgb,

@@ -176,6 +176,7 @@ mod tests {
             sign_correct: centre_mm.map(|_| true),
             confidence: centre_mm.map(|_| confidence),
             evidence: None,
+            decided_by: None,
             runtime_s: 0.0,
         }
     }

@@ -8,8 +8,10 @@ use serde::{Deserialize, Serialize};
 
 use super::segmentation::{SegmentRecord, segment_view};
 use super::{CAVITY, Degradation, View, degrade, views};
-use crate::bench::BenchError;
-use crate::perceive::{Cavity, Estimate, Evidence, Inputs, estimate, perceive, perceive_naive};
+use crate::bench::{BenchError, Split};
+use crate::perceive::{
+    Cavity, DecidedBy, Estimate, Evidence, Inputs, estimate, perceive, perceive_naive,
+};
 use crate::robot::{Intrinsics, Response};
 use crate::segment::Segmenter;
 use crate::settings::{PerceptionSettings, PoseModel};
@@ -79,6 +81,9 @@ pub struct Record {
     /// The terms the confidence was made of (cylrun's methods), to calibrate it against.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub evidence: Option<Evidence>,
+    /// The cue that decided the axis, and how strongly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decided_by: Option<DecidedBy>,
     /// Wall time of perception (not rendering), s.
     pub runtime_s: f64,
 }
@@ -162,6 +167,7 @@ pub fn evaluate(
         sign_correct: None,
         confidence: None,
         evidence: None,
+        decided_by: None,
         runtime_s,
     };
     match estimate {
@@ -181,6 +187,7 @@ pub fn evaluate(
             record.sign_correct = Some(estimated.dot(&axis) > 0.0);
             record.confidence = Some(e.confidence);
             record.evidence = e.evidence;
+            record.decided_by = Some(e.decided_by);
         }
     }
     record
@@ -194,6 +201,8 @@ pub struct PerceptionRun<'a> {
     pub n: usize,
     /// Seed of the views.
     pub seed: u64,
+    /// The split the views are drawn from (`seed` within its stream), if any.
+    pub split: Option<Split>,
     /// The camera: its pinhole, sensor and response.
     pub camera: &'a Intrinsics,
     /// The degradations.
@@ -216,7 +225,7 @@ pub fn run_perception_bench(
 ) -> Result<PerceptionBench, BenchError> {
     let started = Instant::now();
     let k = run.camera;
-    let views = views(run.n, run.seed, k, run.degradations);
+    let views = views(run.n, run.seed, run.split, k, run.degradations);
     let one = |view: &View| {
         let (rendered, truth) = view.render(k);
         let mut inputs = Inputs {

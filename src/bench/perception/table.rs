@@ -186,9 +186,11 @@ pub fn markdown(records: &[Record], run: &PerceptionRun<'_>) -> String {
         )
     };
     format!(
-        "Perception on {} rendered views (seed {}): depth 0.40–0.70 m, tilt 0–50° off the viewing ray; camera: {}; degradations in turn: {}.\n\n{headline}{}\n{}\n{}",
+        "Perception on {} rendered views (seed {}{}): depth 0.40–0.70 m, tilt 0–50° off the viewing ray; camera: {}; degradations in turn: {}.\n\n{headline}{}\n{}\n{}",
         run.n,
         run.seed,
+        run.split
+            .map_or_else(String::new, |s| format!(", split {}", s.name())),
         camera_line(run),
         names.join(", "),
         table(&by_tilt, "tilt"),

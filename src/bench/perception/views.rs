@@ -6,6 +6,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+use crate::bench::Split;
 use crate::observe::{Chart, orthonormal_pair};
 use crate::robot::{Intrinsics, Iso};
 use crate::sim::Degradation;
@@ -31,18 +32,27 @@ pub struct View {
     pub degradation: Degradation,
     /// Seed of the rendering noise and of the degradation.
     pub seed: u64,
+    /// The split it belongs to (its backdrop and light), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub split: Option<Split>,
 }
 
-/// `n` views from `seed`: depth 0.40–0.70 m, tilt 0–50°, any azimuth, the opening in the
-/// central 60 % of the image; the `degradations` cycle so each covers every tilt (every one
-/// when empty).
-pub fn views(n: usize, seed: u64, k: &Intrinsics, degradations: &[Degradation]) -> Vec<View> {
+/// `n` views from `seed` (of `split`'s stream, if any): depth 0.40–0.70 m, tilt 0–50°, any
+/// azimuth, the opening in the central 60 % of the image; the `degradations` cycle so each
+/// covers every tilt (every one when empty).
+pub fn views(
+    n: usize,
+    seed: u64,
+    split: Option<Split>,
+    k: &Intrinsics,
+    degradations: &[Degradation],
+) -> Vec<View> {
     let cycle = if degradations.is_empty() {
         &Degradation::ALL[..]
     } else {
         degradations
     };
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(split.map_or(seed, |s| s.seed(seed)));
     (0..n)
         .map(|index| View {
             index,
@@ -55,6 +65,7 @@ pub fn views(n: usize, seed: u64, k: &Intrinsics, degradations: &[Degradation]) 
             ),
             degradation: cycle[index % cycle.len()],
             seed: rng.random(),
+            split,
         })
         .collect()
 }
@@ -88,19 +99,25 @@ impl View {
             chart: Chart::single(5.8e-3, rng.random_range(0.0..std::f64::consts::TAU)),
             chart_axes: [Vector3::x(), Vector3::y()],
         };
+        let (colour, light_x) = match self.split {
+            None => ([0.55, 0.57, 0.6], rng.random_range(-0.5..=0.5)),
+            Some(split) => {
+                let grey = split.backdrop_grey(rng.random());
+                (
+                    [grey - 0.02, grey, grey + 0.03],
+                    split.light_x(rng.random()),
+                )
+            }
+        };
         let backdrop = RenderBox {
             base_from_box: Iso::translation(0.0, 0.0, self.depth_m + 0.12),
             half: Vector3::new(2.0, 2.0, 0.01),
-            colour: [0.55, 0.57, 0.6],
+            colour,
         };
         let scene = RenderScene {
             tubes: vec![tube],
             boxes: vec![backdrop],
-            light: Vector3::new(
-                rng.random_range(-0.5..=0.5),
-                -0.8,
-                rng.random_range(0.0..=0.4),
-            ),
+            light: Vector3::new(light_x, -0.8, rng.random_range(0.0..=0.4)),
             headlight: 0.5,
             seed: self.seed,
             every_ray: false,

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::views::{ReadingView, reading_views};
-use crate::bench::BenchError;
+use crate::bench::{BenchError, Split};
 use crate::read::{ReadStatus, grade, read_bottom};
 use crate::robot::{Intrinsics, Iso};
 
@@ -58,12 +58,13 @@ pub struct ReadingBench {
 pub fn run_reading_bench(
     n: usize,
     seed: u64,
+    split: Option<Split>,
     k: &Intrinsics,
     jobs: usize,
     tick: &(dyn Fn() + Sync),
 ) -> Result<ReadingBench, BenchError> {
     let started = Instant::now();
-    let views = reading_views(n, seed);
+    let views = reading_views(n, seed, split);
     let one = |view: &ReadingView| {
         let t0 = Instant::now();
         let rgb = view.render(k);

@@ -6,6 +6,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+use crate::bench::Split;
 use crate::observe::{Chart, Target, orthonormal_pair};
 use crate::robot::{Intrinsics, Iso};
 use crate::sim::{RenderBox, RenderScene, RenderTube};
@@ -29,13 +30,16 @@ pub struct ReadingView {
     pub chart: Vec<(f64, f64)>,
     /// Seed of the rendering noise, the light and the directions.
     pub seed: u64,
+    /// The split it belongs to (its backdrop and light), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub split: Option<Split>,
 }
 
-/// `n` views from `seed`: standoff 0.08–0.38 m (the paper's bounds), axis error 0–25°,
+/// `n` views from `seed` (of `split`'s stream, if any): standoff 0.08–0.38 m (the paper's bounds), axis error 0–25°,
 /// lateral offset 0–8 mm, any roll; three C's of gaps log-uniform in 0.3–4 mm, in a row that
 /// fits the bottom, each in one of the eight directions.
-pub fn reading_views(n: usize, seed: u64) -> Vec<ReadingView> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+pub fn reading_views(n: usize, seed: u64, split: Option<Split>) -> Vec<ReadingView> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(split.map_or(seed, |s| s.seed(seed)));
     let radius = CAVITY.0;
     (0..n)
         .map(|index| {
@@ -70,6 +74,7 @@ pub fn reading_views(n: usize, seed: u64) -> Vec<ReadingView> {
                 roll_rad: rng.random_range(0.0..std::f64::consts::TAU),
                 chart,
                 seed: rng.random(),
+                split,
             }
         })
         .collect()
@@ -130,18 +135,24 @@ impl ReadingView {
             chart: self.chart(),
             chart_axes: [local(axis.cross(&up)), local(up)],
         };
+        let (colour, light_x) = match self.split {
+            None => ([0.55, 0.57, 0.6], rng.random_range(-0.5..=0.5)),
+            Some(split) => {
+                let grey = split.backdrop_grey(rng.random());
+                (
+                    [grey - 0.02, grey, grey + 0.03],
+                    split.light_x(rng.random()),
+                )
+            }
+        };
         RenderScene {
             tubes: vec![tube],
             boxes: vec![RenderBox {
                 base_from_box: Iso::translation(0.0, 0.0, self.standoff_m + 0.2),
                 half: Vector3::new(2.0, 2.0, 0.01),
-                colour: [0.55, 0.57, 0.6],
+                colour,
             }],
-            light: Vector3::new(
-                rng.random_range(-0.5..=0.5),
-                -0.8,
-                rng.random_range(0.0..=0.4),
-            ),
+            light: Vector3::new(light_x, -0.8, rng.random_range(0.0..=0.4)),
             headlight: 0.5,
             seed: self.seed,
             every_ray: false,
