@@ -200,7 +200,7 @@ pub struct ExpectedSpec {
     /// The opening's centre, roughly.
     pub opening: [Length; 3],
     /// How far off it may be: a pipe whose opening is farther from it (at its depth in the
-    /// image) is not this target's.
+    /// image) is not this target's, and an estimate farther from it is not acted on.
     #[serde(default = "default_within")]
     pub within: Length,
 }

@@ -119,6 +119,7 @@ fn execution(e: &ExecutionSpec) -> ExecutionSettings {
         rng_seed: e.rng_seed,
         realtime_factor: e.realtime_factor,
         mask_faults: e.mask_faults.as_ref().map(|f| MaskFaults {
+            kind: f.kind,
             targets: f.targets.clone(),
             captures: f.captures,
             seed: f.seed,

@@ -182,6 +182,14 @@ impl TargetTask {
         }
     }
 
+    /// Roughly where a captured target's opening is, when the spec says.
+    pub fn expected(&self) -> Option<Expected> {
+        match &self.source {
+            TargetSource::Capture { expected, .. } => *expected,
+            TargetSource::Known { .. } | TargetSource::Files { .. } => None,
+        }
+    }
+
     /// Where the target really is: the truth of a simulation, else a pose given in the spec.
     pub fn true_target(&self) -> Option<Target> {
         self.truth

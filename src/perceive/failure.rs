@@ -33,6 +33,19 @@ pub enum Failure {
         /// The estimate's warnings.
         warnings: Vec<String>,
     },
+    /// A confident estimate, but not where the target is expected (`source.capture.expected`):
+    /// another pipe's opening, or a wrong pose.
+    #[error(
+        "the estimate puts the opening {:.0} mm from where the target is expected (within {:.0} mm): another pipe, or a wrong pose",
+        offset_m * 1e3,
+        within_m * 1e3
+    )]
+    NotWhereExpected {
+        /// The estimated opening's distance from the expected one, m.
+        offset_m: f64,
+        /// The target's tolerance, m.
+        within_m: f64,
+    },
 }
 
 fn because(warnings: &[String]) -> String {

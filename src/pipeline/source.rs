@@ -186,16 +186,22 @@ fn perceive_at(
             record.centre_error_m = Some((truth.opening - opening).norm());
             record.axis_error_rad = Some(truth.axis.angle(&axis));
         }
-        if e.confidence >= s.confidence_min {
+        let offset = task
+            .expected()
+            .map(|x| ((opening - x.opening).norm(), x.within));
+        let refused = if e.confidence < s.confidence_min {
+            Failure::LowConfidence {
+                confidence: e.confidence,
+                min: s.confidence_min,
+                warnings: e.warnings.clone(),
+            }
+        } else if let Some((offset_m, within_m)) = offset.filter(|(o, w)| o > w) {
+            Failure::NotWhereExpected { offset_m, within_m }
+        } else {
             return Ok((e, opening, axis));
-        }
-        let low = Failure::LowConfidence {
-            confidence: e.confidence,
-            min: s.confidence_min,
-            warnings: e.warnings.clone(),
         };
         record.estimate = Some(e);
-        Err(low)
+        Err(refused)
     });
     match estimate {
         Err(failure) => {

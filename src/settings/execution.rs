@@ -22,6 +22,22 @@ pub struct ExecutionSettings {
     pub masks: MaskSource,
 }
 
+/// What is wrong with a faulty target's masks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum MaskFaultKind {
+    /// A learned segmenter's faults all at once (bench-perception's `combined`).
+    #[default]
+    Combined,
+    /// The opening mask spills across the rim into the background (bench-perception's `leak`).
+    Leak,
+    /// The masks are another target's in the same image (the next one in the spec that shows):
+    /// perception then sees a sound pipe, the wrong one.
+    WrongPipe,
+    /// The body mask mirrored through the opening's centre: the body cues point the wrong way.
+    FlippedBody,
+}
+
 /// Where the simulated camera's masks come from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -50,6 +66,8 @@ impl MaskSource {
 /// mission copes with masks that are not the renderer's.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct MaskFaults {
+    /// What the faults are.
+    pub kind: MaskFaultKind,
     /// The targets whose masks carry the faults (ids).
     pub targets: Vec<String>,
     /// How many captures, from the first, carry them.

@@ -18,7 +18,7 @@ use crate::dispatch::{
 use crate::perceive::Inputs;
 use crate::robot::{Chain, Intrinsics, Iso};
 use crate::segment::{Segmenter, best_overlap};
-use crate::settings::{ExecutionSettings, MaskFaults};
+use crate::settings::{ExecutionSettings, MaskFaultKind, MaskFaults};
 
 /// The simulated arm's control period: cancel takes effect within one, s.
 const CONTROL_PERIOD_S: f64 = 0.01;
@@ -59,21 +59,34 @@ impl SimCamera {
         let mut rgb = r.rgb;
         let faults = self.faults.as_ref().filter(|f| index < f.captures);
         let mut masks = Vec::with_capacity(scene.tubes.len());
-        for ((t, body), opening) in scene.tubes.iter().zip(r.body).zip(r.opening) {
-            match faults.filter(|f| f.targets.contains(&t.id)) {
-                Some(f) => {
-                    // An occluder darkens the image too: the faults go on the shared image.
-                    let mut inputs = Inputs { rgb, body, opening };
-                    degrade(
-                        &mut inputs,
-                        Degradation::Combined,
-                        f.seed.wrapping_add(index),
-                    );
-                    rgb = inputs.rgb;
-                    masks.push((t.id.clone(), inputs.body, inputs.opening));
+        for (i, t) in scene.tubes.iter().enumerate() {
+            let (body, opening) = (r.body[i].clone(), r.opening[i].clone());
+            let Some(f) = faults.filter(|f| f.targets.contains(&t.id)) else {
+                masks.push((t.id.clone(), body, opening));
+                continue;
+            };
+            let degradation = match f.kind {
+                MaskFaultKind::Combined => Degradation::Combined,
+                MaskFaultKind::Leak => Degradation::Leak,
+                MaskFaultKind::WrongPipe => {
+                    // The next tube that shows: a sound pipe, the wrong one.
+                    let shown = |j: &usize| r.opening[*j].pixels().any(|p| p.0[0] > 0);
+                    let n = scene.tubes.len();
+                    let other = (1..n).map(|k| (i + k) % n).find(shown).unwrap_or(i);
+                    masks.push((
+                        t.id.clone(),
+                        r.body[other].clone(),
+                        r.opening[other].clone(),
+                    ));
+                    continue;
                 }
-                None => masks.push((t.id.clone(), body, opening)),
-            }
+                MaskFaultKind::FlippedBody => Degradation::FlippedBody,
+            };
+            // An occluder darkens the image too: the faults go on the shared image.
+            let mut inputs = Inputs { rgb, body, opening };
+            degrade(&mut inputs, degradation, f.seed.wrapping_add(index));
+            rgb = inputs.rgb;
+            masks.push((t.id.clone(), inputs.body, inputs.opening));
         }
         if self.image_only {
             masks.clear();

@@ -34,6 +34,9 @@ pub enum Degradation {
     /// 1–3 px, a leak blob of 6–11 px semi-axes where the opening meets the rim, 3–6 holes,
     /// and on a quarter of the views an occluder.
     Combined,
+    /// The body mask mirrored through the opening's centre: it reaches the other way from the
+    /// rim, over the backdrop (not in [`Degradation::ALL`]: asked for by name).
+    FlippedBody,
 }
 
 impl Degradation {
@@ -60,6 +63,7 @@ impl Degradation {
             Self::Occluded => "occluded",
             Self::Specular => "specular",
             Self::Combined => "combined",
+            Self::FlippedBody => "flipped body",
         }
     }
 }
@@ -156,7 +160,25 @@ pub fn degrade(inputs: &mut Inputs, d: Degradation, seed: u64) {
             );
         }
         Degradation::Combined => combined(inputs, &mut rng),
+        Degradation::FlippedBody => inputs.body = flip_body(&inputs.body, &inputs.opening),
     }
+}
+
+/// `body` mirrored through the centroid of `opening` (pixels mirrored off the image are lost):
+/// the body reaches the other way from the rim, and the body cues point the wrong way.
+pub fn flip_body(body: &GrayImage, opening: &GrayImage) -> GrayImage {
+    let ((cx, cy), _, boundary) = outline(opening);
+    if boundary.is_empty() {
+        return body.clone();
+    }
+    let (w, h) = body.dimensions();
+    GrayImage::from_fn(w, h, |x, y| {
+        let (mx, my) = (
+            (2.0 * cx - f64::from(x)).round() as i64,
+            (2.0 * cy - f64::from(y)).round() as i64,
+        );
+        Luma([if on(body, mx, my) { 255 } else { 0 }])
+    })
 }
 
 /// `count` holes of radius 2–3 px in both masks, inside the opening.

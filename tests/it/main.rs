@@ -10,6 +10,7 @@ mod dispatch;
 mod evidence;
 mod fk;
 mod fleet;
+mod gate;
 mod image_only;
 mod mission;
 mod one_perception;

@@ -3,7 +3,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::settings::{ExecutionSettings, MaskSource};
+use crate::settings::{ExecutionSettings, MaskFaultKind, MaskSource};
 
 use crate::dsl::units::Angle;
 
@@ -34,6 +34,9 @@ pub struct ExecutionSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MaskFaultsSpec {
+    /// What the faults are: `combined` (default), `leak`, `wrong_pipe` or `flipped_body`.
+    #[serde(default)]
+    pub kind: MaskFaultKind,
     /// The targets whose masks carry the faults (ids).
     pub targets: Vec<String>,
     /// How many captures, from the first, carry them (the survey capture is the first).
