@@ -25,7 +25,7 @@ pub use aggregate::{Row, Spread, aggregate, success_by_bin};
 pub use error::{BenchError, pool};
 pub use generate::{Configuration, Generated, TargetsFile, generate, read_targets};
 pub use run::{BenchRun, InvalidConfiguration, run_bench};
-pub use split::Split;
+pub use split::{Split, backdrop_and_light};
 pub use strategies::{
     Context, Proposal, SingleView, Strategy, UnknownStrategy, propose, propose_again,
 };

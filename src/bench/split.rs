@@ -2,6 +2,7 @@
 //! fixed here before any setting was chosen on them. Settings are chosen on `tune`; the README's
 //! tables and the confidence's reliability are measured on `heldout`.
 
+use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 /// A set of benchmark views.
@@ -48,6 +49,21 @@ impl Split {
         match self {
             Self::Tune => "tune",
             Self::Heldout => "heldout",
+        }
+    }
+}
+
+/// A view's backdrop colour and room light's sideways component, drawn from `rng`: in
+/// `split`'s scenes, or without one the unsplit views' mid grey and light from either side.
+pub fn backdrop_and_light(split: Option<Split>, rng: &mut impl RngExt) -> ([f64; 3], f64) {
+    match split {
+        None => ([0.55, 0.57, 0.6], rng.random_range(-0.5..=0.5)),
+        Some(split) => {
+            let grey = split.backdrop_grey(rng.random());
+            (
+                [grey - 0.02, grey, grey + 0.03],
+                split.light_x(rng.random()),
+            )
         }
     }
 }

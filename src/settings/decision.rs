@@ -5,7 +5,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::problem::{ProblemKind, Problems};
+use super::problem::Problems;
 
 /// How strongly each cue decides (`perception.decision`), with defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -102,14 +102,7 @@ impl DecisionSettings {
     pub fn validate(&self) -> Problems {
         let mut out = Problems::default();
         let mut need = |ok: bool, field: &'static str, what: &str| {
-            if !ok {
-                out.push(
-                    ProblemKind::OutOfRange,
-                    field,
-                    format!("perception.decision setting {field}: {what}"),
-                    what,
-                );
-            }
+            out.require(ok, "perception.decision", field, what)
         };
         let fraction = |v: f64| (0.0..=1.0).contains(&v);
         need(

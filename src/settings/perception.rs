@@ -4,7 +4,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::problem::{ProblemKind, Problems};
+use super::problem::Problems;
 
 /// Perception settings (§III-C): every gate and weight of the front end, with defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -151,16 +151,8 @@ impl PerceptionSettings {
     /// Every setting that cannot work.
     pub fn validate(&self) -> Problems {
         let mut out = Problems::default();
-        let mut need = |ok: bool, field: &'static str, what: &str| {
-            if !ok {
-                out.push(
-                    ProblemKind::OutOfRange,
-                    field,
-                    format!("perception setting {field}: {what}"),
-                    what,
-                );
-            }
-        };
+        let mut need =
+            |ok: bool, field: &'static str, what: &str| out.require(ok, "perception", field, what);
         let non_negative = |v: f64| v.is_finite() && v >= 0.0;
         let positive = |v: f64| v.is_finite() && v > 0.0;
         need(

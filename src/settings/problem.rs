@@ -48,6 +48,19 @@ impl Problems {
         });
     }
 
+    /// An out-of-range problem with the `section` setting `field` unless `ok`; `what` is what
+    /// it must be.
+    pub fn require(&mut self, ok: bool, section: &str, field: &'static str, what: &str) {
+        if !ok {
+            self.push(
+                ProblemKind::OutOfRange,
+                field,
+                format!("{section} setting {field}: {what}"),
+                what,
+            );
+        }
+    }
+
     /// `value > 0` and finite.
     pub fn positive(&mut self, field: impl Into<String>, value: f64, what: &str) -> bool {
         let ok = value.is_finite() && value > 0.0;

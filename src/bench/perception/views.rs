@@ -6,7 +6,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use crate::bench::Split;
+use crate::bench::{Split, backdrop_and_light};
 use crate::observe::{Chart, orthonormal_pair};
 use crate::robot::{Intrinsics, Iso};
 use crate::sim::Degradation;
@@ -99,16 +99,7 @@ impl View {
             chart: Chart::single(5.8e-3, rng.random_range(0.0..std::f64::consts::TAU)),
             chart_axes: [Vector3::x(), Vector3::y()],
         };
-        let (colour, light_x) = match self.split {
-            None => ([0.55, 0.57, 0.6], rng.random_range(-0.5..=0.5)),
-            Some(split) => {
-                let grey = split.backdrop_grey(rng.random());
-                (
-                    [grey - 0.02, grey, grey + 0.03],
-                    split.light_x(rng.random()),
-                )
-            }
-        };
+        let (colour, light_x) = backdrop_and_light(self.split, &mut rng);
         let backdrop = RenderBox {
             base_from_box: Iso::translation(0.0, 0.0, self.depth_m + 0.12),
             half: Vector3::new(2.0, 2.0, 0.01),

@@ -6,7 +6,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use crate::bench::Split;
+use crate::bench::{Split, backdrop_and_light};
 use crate::observe::{Chart, Target, orthonormal_pair};
 use crate::robot::{Intrinsics, Iso};
 use crate::sim::{RenderBox, RenderScene, RenderTube};
@@ -135,16 +135,7 @@ impl ReadingView {
             chart: self.chart(),
             chart_axes: [local(axis.cross(&up)), local(up)],
         };
-        let (colour, light_x) = match self.split {
-            None => ([0.55, 0.57, 0.6], rng.random_range(-0.5..=0.5)),
-            Some(split) => {
-                let grey = split.backdrop_grey(rng.random());
-                (
-                    [grey - 0.02, grey, grey + 0.03],
-                    split.light_x(rng.random()),
-                )
-            }
-        };
+        let (colour, light_x) = backdrop_and_light(self.split, &mut rng);
         RenderScene {
             tubes: vec![tube],
             boxes: vec![RenderBox {
