@@ -3,9 +3,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Ellipse, EllipseGeometry, Evidence, Failure, Inputs, MIN_RIM_EDGES, Pose, binary, body,
-    body_cues, conic_hypotheses, ellipse_geometry, find_rim, fit_ellipse, hypotheses, image_axis,
-    luminance, outline_support, side_lines, to_gray,
+    Ellipse, EllipseGeometry, Evidence, Failure, Inputs, Luminance, MIN_RIM_EDGES, Pose, binary,
+    body, body_cues, conic_hypotheses, ellipse_geometry, find_rim, fit_ellipse, hypotheses,
+    image_axis, luminance, outline_support, side_lines, to_gray,
 };
 use crate::robot::Intrinsics;
 use crate::settings::{DecisionSettings, PerceptionSettings, PoseModel};
@@ -19,7 +19,8 @@ pub enum Cue {
     SideLines,
     /// The body cues (eq:body_cues).
     Body,
-    /// The rim alone: its two hypotheses are one answer (within 5° and 5 mm).
+    /// The rim alone: its two hypotheses are one answer (`decision.same_axis_deg`,
+    /// `decision.same_centre_m`), or near-frontally its tilt is unresolved ([`near_frontal`]).
     Rim,
     /// The bottom circle `length` down the axis (beyond the paper: `perceive::first_look`).
     Bottom,
@@ -113,11 +114,13 @@ fn touches_border(e: &Ellipse, w: u32, h: u32, margin: f64) -> bool {
     })
 }
 
-/// What is looked for: an opening of diameter `d` (m) in `inputs`, seen through `k`, its wall's
-/// outer/inner diameter ratio `outer_over_inner`.
+/// What is looked for: an opening of diameter `d` (m) in `inputs` (whose image's linear
+/// luminance is `luminance`), seen through `k`, its wall's outer/inner diameter ratio
+/// `outer_over_inner`.
 #[derive(Clone, Copy)]
 struct Sought<'a> {
     inputs: &'a Inputs,
+    luminance: &'a Luminance,
     k: &'a Intrinsics,
     d: f64,
     outer_over_inner: f64,
@@ -132,6 +135,7 @@ fn decide(
 ) -> Result<Estimate, Failure> {
     let Sought {
         inputs,
+        luminance,
         k,
         d,
         outer_over_inner,
@@ -191,7 +195,7 @@ fn decide(
     // rim diameters.
     let reach = (b.center.0 - ellipse.u).hypot(b.center.1 - ellipse.v) / ellipse.major.max(1.0);
     // How much of the body mask's outline the image bears out: both cues read the mask.
-    let gray = to_gray(&luminance(&inputs.rgb, k.response));
+    let gray = to_gray(luminance);
     let outline = outline_support(&gray, &body_mask, &ellipse, outer_over_inner, s)
         .map_or(1.0, |support| s.decision.outline_strength(support));
     let mut confidence = ellipse_score * (0.5 + 0.5 * margin);
@@ -302,6 +306,7 @@ pub fn perceive(
     }
     let sought = Sought {
         inputs,
+        luminance: &image,
         k,
         d,
         outer_over_inner,
@@ -349,6 +354,7 @@ pub fn perceive_naive(inputs: &Inputs, k: &Intrinsics, d: f64) -> Result<Estimat
     };
     let sought = Sought {
         inputs,
+        luminance: &luminance(&inputs.rgb, k.response),
         k,
         d,
         outer_over_inner: 1.0,
