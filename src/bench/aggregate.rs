@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use super::interval::wilson_95;
 use super::strategies::Strategy;
 use super::trial::{Stage, TrialRecord};
 
@@ -55,6 +56,8 @@ pub struct Row {
     pub executed: usize,
     /// Verified successes.
     pub successes: usize,
+    /// The Wilson score 95 % interval of the success rate, %.
+    pub success_ci_pct: [f64; 2],
     /// Mean position error against the nominal view over executed trials, mm.
     pub position_error_mm: Option<f64>,
     /// Mean angular error against the nominal view, deg.
@@ -97,6 +100,11 @@ pub fn aggregate(records: &[TrialRecord], strategies: &[Strategy]) -> Vec<Row> {
                 trials: mine.len(),
                 executed: executed.len(),
                 successes: mine.iter().filter(|r| r.stage == Stage::Success).count(),
+                success_ci_pct: wilson_95(
+                    mine.iter().filter(|r| r.stage == Stage::Success).count(),
+                    mine.len(),
+                )
+                .map(|p| p * 100.0),
                 position_error_mm: mean(
                     executed
                         .iter()
@@ -174,6 +182,7 @@ mod tests {
             target_base: None,
             violated: Vec::new(),
             escalated: false,
+            survey: None,
             viewpoint_s: total_s / 2.0,
             plan_s: 0.0,
             execute_s: 0.0,

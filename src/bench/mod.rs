@@ -12,6 +12,7 @@ pub mod ceiling;
 mod error;
 pub mod fleet;
 mod generate;
+mod interval;
 pub mod output;
 pub mod perception;
 pub mod piper;
@@ -19,14 +20,17 @@ pub mod reading;
 mod run;
 mod split;
 mod strategies;
+mod survey;
 mod trial;
 
 pub use aggregate::{Row, Spread, aggregate, success_by_bin};
 pub use error::{BenchError, pool};
 pub use generate::{Configuration, Generated, TargetsFile, generate, read_targets};
-pub use run::{BenchRun, InvalidConfiguration, run_bench};
+pub use interval::wilson_95;
+pub use run::{BenchPlan, BenchRun, InvalidConfiguration, run_bench, run_repeated};
 pub use split::{Split, backdrop_and_light};
 pub use strategies::{
     Context, Proposal, SingleView, Strategy, UnknownStrategy, propose, propose_again,
 };
+pub use survey::{Survey, SurveyMasks, Surveyor, survey, surveys_markdown};
 pub use trial::{Stage, TrialRecord, base_world, invalid_reason, run_trial, trial_target};

@@ -10,8 +10,10 @@ use serde::Serialize;
 use super::aggregate::{Row, success_by_bin};
 use super::ceiling::{Gap, Unsolved};
 use super::generate::TargetsFile;
+use super::run::BenchRun;
 use super::run::InvalidConfiguration;
 use super::strategies::Strategy;
+use super::survey::SurveyMasks;
 use super::trial::{Stage, TrialRecord};
 use crate::report::write_atomic;
 
@@ -42,6 +44,11 @@ pub struct BenchOutput<'a> {
     pub jobs: usize,
     /// Wall time, s.
     pub wall_s: f64,
+    /// The bench seeds run (several with `--repeat`; ids are then prefixed `s<seed>/`).
+    pub seeds: &'a [u64],
+    /// Where the survey's masks came from, when the targets were perceived (`--perception`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub perception: Option<SurveyMasks>,
     /// One row per strategy.
     pub rows: &'a [Row],
     /// One record per strategy × configuration.
@@ -68,13 +75,14 @@ pub fn markdown(rows: &[Row], records: &[TrialRecord], n: usize) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "| Method | Pos. (mm) | Ang. (deg) | Visible (%) | Success (/{n}) | Executed |"
+        "| Method | Pos. (mm) | Ang. (deg) | Visible (%) | Success (/{n}) | 95 % CI (%) | Executed |"
     );
-    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|");
+    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|---:|");
     for r in rows {
+        let [lo, hi] = r.success_ci_pct;
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {lo:.0}–{hi:.0} | {} |",
             r.label,
             opt(r.position_error_mm, 1),
             opt(r.angular_error_deg, 2),
@@ -90,7 +98,12 @@ pub fn markdown(rows: &[Row], records: &[TrialRecord], n: usize) -> String {
         );
     }
     let _ = writeln!(out, "\nWhere the trials stopped:\n");
-    let names: Vec<&str> = Stage::ALL.iter().map(|s| s.name()).collect();
+    // The perceived-only stages show when the targets were perceived.
+    let perceived = records.iter().any(|r| r.survey.is_some());
+    let names: Vec<&str> = (Stage::ALL.iter())
+        .filter(|s| perceived || !s.perceived_only())
+        .map(|s| s.name())
+        .collect();
     let _ = writeln!(out, "| Method | {} |", names.join(" | "));
     let _ = writeln!(out, "|---|{}", "---:|".repeat(names.len()));
     for r in rows {
@@ -161,6 +174,46 @@ pub fn markdown(rows: &[Row], records: &[TrialRecord], n: usize) -> String {
                 .collect();
             let _ = writeln!(out, "| {} | {} |", r.label, cells.join(" | "));
         }
+    }
+    out
+}
+
+/// Successes per seed of a repeated run, with the pooled rate's Wilson 95 % interval; empty
+/// for one seed.
+pub fn per_seed(run: &BenchRun, strategies: &[Strategy]) -> String {
+    if run.seeds.len() < 2 {
+        return String::new();
+    }
+    let mut out =
+        String::from("\nSuccesses per bench seed (configurations valid at that seed):\n\n");
+    let heads: Vec<String> = run.seeds.iter().map(|s| format!("seed {s}")).collect();
+    let _ = writeln!(
+        out,
+        "| Method | {} | pooled | 95 % CI (%) |",
+        heads.join(" | ")
+    );
+    let _ = writeln!(out, "|---|{}---:|---:|", "---:|".repeat(heads.len()));
+    for row in run.rows.iter().filter(|r| strategies.contains(&r.strategy)) {
+        let cells: Vec<String> = (run.seeds.iter())
+            .map(|seed| {
+                let prefix = format!("s{seed}/");
+                let mine = (run.records.iter())
+                    .filter(|r| r.strategy == row.strategy && r.configuration.starts_with(&prefix));
+                let (k, n) = mine.fold((0, 0), |(k, n), r| {
+                    (k + usize::from(r.stage == Stage::Success), n + 1)
+                });
+                format!("{k}/{n}")
+            })
+            .collect();
+        let [lo, hi] = row.success_ci_pct;
+        let _ = writeln!(
+            out,
+            "| {} | {} | {}/{} | {lo:.1}–{hi:.1} |",
+            row.label,
+            cells.join(" | "),
+            row.successes,
+            row.trials
+        );
     }
     out
 }

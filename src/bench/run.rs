@@ -5,9 +5,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::survey::{Survey, Surveyor, survey};
 use super::{
     BenchError, Configuration, Context, Row, Strategy, TrialRecord, aggregate, base_world,
-    generate, invalid_reason, read_targets, run_trial,
+    generate, invalid_reason, read_targets, run_trial, trial_target,
 };
 use crate::ik::IkSettings;
 use crate::mission::{Cavity, Mission};
@@ -28,6 +29,9 @@ pub struct BenchRun {
     pub rows: Vec<Row>,
     /// One record per strategy × configuration, in configuration then strategy order.
     pub records: Vec<TrialRecord>,
+    /// The bench seeds run (one, or `--repeat`'s); with several, each configuration id is
+    /// prefixed by its seed (`s2026/c000`).
+    pub seeds: Vec<u64>,
     /// Wall time, s.
     pub wall_s: f64,
 }
@@ -44,28 +48,57 @@ pub struct InvalidConfiguration {
 /// Seed of one trial, from the spec's seed, the configuration's id and the strategy: a
 /// configuration gives the same trial whatever set or position it is run in.
 fn trial_seed(seed: u64, configuration: &str, strategy: Strategy) -> u64 {
+    mixed_seed(seed, configuration, strategy as u64 + 1)
+}
+
+/// Seed of a configuration's survey image (its rendering noise): one per configuration,
+/// shared by every strategy, apart from every trial's.
+fn survey_seed(seed: u64, configuration: &str) -> u64 {
+    mixed_seed(seed, configuration, 0x5355_5256)
+}
+
+/// `seed`, the configuration's id and a salt, mixed.
+fn mixed_seed(seed: u64, configuration: &str, salt: u64) -> u64 {
     // FNV-1a over the id: stable across platforms and releases, unlike `DefaultHasher`.
     let id = configuration
         .bytes()
         .fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
             (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
         });
-    let mut x = seed ^ id ^ (strategy as u64 + 1).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    let mut x = seed ^ id ^ salt.wrapping_mul(0xbf58_476d_1ce4_e5b9);
     x ^= x >> 31;
     x.wrapping_mul(0x94d0_49bb_1331_11eb)
 }
 
-/// Runs the benchmark of `mission` (its `bench` section, or defaults) with `jobs` threads.
+/// What to run: the configurations' source, the strategies, the threads, and whether the
+/// targets are given (the paper's protocol) or perceived from the survey image.
+#[derive(Clone, Copy)]
+pub struct BenchPlan<'a> {
+    /// Configurations from this targets file instead of the generator.
+    pub targets: Option<&'a Path>,
+    /// The strategies, in row order.
+    pub strategies: &'a [Strategy],
+    /// Worker threads.
+    pub jobs: usize,
+    /// Perceive each target from its survey (Table I from the image), else given.
+    pub surveyor: Option<&'a Surveyor>,
+}
+
+/// Runs the benchmark of `mission` (its `bench` section, or defaults) as `plan` says.
 ///
 /// # Errors
 /// A message when the targets file or the robot files cannot be read.
 pub fn run_bench(
     mission: &Mission,
-    targets: Option<&Path>,
-    strategies: &[Strategy],
-    jobs: usize,
+    plan: &BenchPlan<'_>,
     tick: &(dyn Fn() + Sync),
 ) -> Result<BenchRun, BenchError> {
+    let BenchPlan {
+        targets,
+        strategies,
+        jobs,
+        surveyor,
+    } = *plan;
     let started = Instant::now();
     let spec = mission.bench.clone().unwrap_or_default();
     let base_from_world = mission.platform.world_from_base.inverse();
@@ -119,12 +152,16 @@ pub fn run_bench(
     let pairs: Vec<(usize, Strategy)> = (0..configurations.len())
         .flat_map(|c| strategies.iter().map(move |&s| (c, s)))
         .collect();
-    let trial = |&(c, s): &(usize, Strategy)| {
+    let survey_of = |c: &Configuration| {
+        let (_, truth) = trial_target(&ctx, cavity, c);
+        surveyor.map(|s| survey(&ctx, (c, &truth), s, survey_seed(spec.seed, &c.id)))
+    };
+    let trial = |surveys: &[Option<Survey>], &(c, s): &(usize, Strategy)| {
         let record = run_trial(
             &ctx,
             &world,
             cavity,
-            &configurations[c],
+            (&configurations[c], surveys[c].as_ref()),
             s,
             trial_seed(spec.seed, &configurations[c].id, s),
         );
@@ -134,9 +171,13 @@ pub fn run_bench(
     // One job: trials one after another, each search parallel over every core (per-target
     // latency as the main job sees it). More jobs: trials in parallel, searches nested.
     let records: Vec<TrialRecord> = if jobs <= 1 {
-        pairs.iter().map(trial).collect()
+        let surveys: Vec<_> = configurations.iter().map(survey_of).collect();
+        pairs.iter().map(|p| trial(&surveys, p)).collect()
     } else {
-        super::error::pool(jobs)?.install(|| pairs.par_iter().map(trial).collect())
+        super::error::pool(jobs)?.install(|| {
+            let surveys: Vec<_> = configurations.par_iter().map(survey_of).collect();
+            pairs.par_iter().map(|p| trial(&surveys, p)).collect()
+        })
     };
     let rows = aggregate(&records, strategies);
     Ok(BenchRun {
@@ -146,6 +187,52 @@ pub fn run_bench(
         q0,
         rows,
         records,
+        seeds: vec![spec.seed],
         wall_s: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Runs the benchmark `repeat` times, the i-th with the spec's bench seed + i (other
+/// configurations from the generator, other trial and survey seeds), pooled into one run.
+///
+/// # Errors
+/// As [`run_bench`].
+pub fn run_repeated(
+    mission: &Mission,
+    plan: &BenchPlan<'_>,
+    repeat: usize,
+    tick: &(dyn Fn() + Sync),
+) -> Result<BenchRun, BenchError> {
+    if repeat <= 1 {
+        return run_bench(mission, plan, tick);
+    }
+    let started = Instant::now();
+    let first = mission.bench.clone().unwrap_or_default().seed;
+    let run_seed = |seed: u64| {
+        let mut m = mission.clone();
+        m.bench = Some(crate::settings::BenchSettings {
+            seed,
+            ..mission.bench.clone().unwrap_or_default()
+        });
+        let mut run = run_bench(&m, plan, tick)?;
+        let tag = |id: &mut String| *id = format!("s{seed}/{id}");
+        run.configurations.iter_mut().for_each(|c| tag(&mut c.id));
+        run.invalid.iter_mut().for_each(|c| tag(&mut c.id));
+        run.records
+            .iter_mut()
+            .for_each(|r| tag(&mut r.configuration));
+        Ok::<_, BenchError>(run)
+    };
+    let mut run = run_seed(first)?;
+    for seed in (1..repeat as u64).map(|i| first.wrapping_add(i)) {
+        let mut more = run_seed(seed)?;
+        run.configurations.append(&mut more.configurations);
+        run.invalid.append(&mut more.invalid);
+        run.rejected_draws += more.rejected_draws;
+        run.records.append(&mut more.records);
+        run.seeds.push(seed);
+    }
+    run.rows = aggregate(&run.records, plan.strategies);
+    run.wall_s = started.elapsed().as_secs_f64();
+    Ok(run)
 }

@@ -101,6 +101,7 @@ impl FromStr for Strategy {
 }
 
 /// What the shared trial needs from a strategy: goal states, best first.
+#[derive(Default)]
 pub struct Proposal {
     /// Ranked goal states.
     pub goals: Vec<Vec<f64>>,

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::generate::Configuration;
 use super::strategies::{Context, Strategy, propose};
 use super::strategies::{Proposal, propose_again};
+use super::survey::Survey;
 use crate::collision::CollisionWorld;
 use crate::collision::Contact;
 use crate::dispatch::{AgentCore, ExecutionStatus, Executor, check_execution};
@@ -18,7 +19,7 @@ use crate::observe::Target;
 use crate::pipeline::{
     PlanningProblem, plan_candidates, plan_message, platform_info, tube_obstacle,
 };
-use crate::plan::PlannedPath;
+use crate::plan::{Checker, PlannedPath};
 use crate::report::PlanStatus;
 use crate::settings::ExecutionSettings;
 use crate::sim::SimulatedArm;
@@ -30,12 +31,17 @@ use crate::verify::{Verification, verify};
 pub enum Stage {
     /// Verified success.
     Success,
+    /// The survey gave no confident estimate (Table I from the image only).
+    PerceptionFailed,
     /// The strategy proposed no goal state.
     NoFeasibleView,
     /// Every goal was in collision or had its sight line blocked.
     AllInCollision,
     /// Some goal was free but no path was found to any.
     NoPath,
+    /// The path, planned around the estimated tube, runs through the true one (Table I from
+    /// the image only): it is not executed.
+    Collided,
     /// The platform refused or failed the plan.
     ExecutionRefused,
     /// Executed, but the measured state failed the inspection criteria.
@@ -44,19 +50,28 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in table order.
-    pub const ALL: [Stage; 6] = [
+    pub const ALL: [Stage; 8] = [
         Stage::Success,
+        Stage::PerceptionFailed,
         Stage::NoFeasibleView,
         Stage::AllInCollision,
         Stage::NoPath,
+        Stage::Collided,
         Stage::ExecutionRefused,
         Stage::VerificationFailed,
     ];
+
+    /// Whether only a trial on a perceived target can stop here.
+    pub fn perceived_only(self) -> bool {
+        matches!(self, Self::PerceptionFailed | Self::Collided)
+    }
 
     /// The snake_case name.
     pub fn name(self) -> &'static str {
         match self {
             Self::Success => "success",
+            Self::PerceptionFailed => "perception_failed",
+            Self::Collided => "collided",
             Self::NoFeasibleView => "no_feasible_view",
             Self::AllInCollision => "all_in_collision",
             Self::NoPath => "no_path",
@@ -106,6 +121,9 @@ pub struct TrialRecord {
     /// Whether cylrun searched again after every goal failed planning.
     #[serde(default)]
     pub escalated: bool,
+    /// What perception made of the survey, when the target was perceived rather than given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub survey: Option<Survey>,
     /// Time to propose goal states (search, refinement, IK), s.
     pub viewpoint_s: f64,
     /// Planning time over the goals tried, s.
@@ -178,22 +196,41 @@ pub fn invalid_reason(
 /// The first goal that plans is executed and verified. The oracle goes on to the next goal
 /// until one verifies; cylrun, when no goal plans, searches again once with the escalation
 /// seeds, the failed goals excluded (issue #14).
+///
+/// With a `survey` the target is the perceived one: the search, the collision world and the
+/// planner see the estimate, a path is executed only if it also clears the true tube, and the
+/// measured state is verified against the truth. Without a confident estimate nothing runs.
 pub fn run_trial(
     ctx: &Context<'_>,
     base_world: &CollisionWorld,
     cavity: Cavity,
-    config: &Configuration,
+    (config, survey): (&Configuration, Option<&Survey>),
     strategy: Strategy,
     seed: u64,
 ) -> TrialRecord {
     let started = Instant::now();
     let mission = ctx.mission;
-    let (task, target) = trial_target(ctx, cavity, config);
+    let believed = survey.map_or_else(|| Some(config.clone()), |s| s.believed(config));
+    let Some(believed) = believed else {
+        let mut record = TrialRecord::new(strategy, config, &Proposal::default(), 0.0);
+        record.stage = Stage::PerceptionFailed;
+        record.survey = survey.cloned();
+        return record;
+    };
+    let (task, target) = trial_target(ctx, cavity, &believed);
+    let (_, truth) = trial_target(ctx, cavity, config);
     let mut world = base_world.clone();
     world.add_obstacle(&tube_obstacle(&config.id, &target));
     let world = Arc::new(world);
+    // The true tube, where it differs from the one planned around.
+    let true_world = survey.map(|_| {
+        let mut w = base_world.clone();
+        w.add_obstacle(&tube_obstacle(&config.id, &truth));
+        w
+    });
     let proposal = propose(strategy, ctx, &task, &target, &world, seed);
     let mut record = TrialRecord::new(strategy, config, &proposal, started.elapsed().as_secs_f64());
+    record.survey = survey.cloned();
     let mut goals = proposal.goals;
     let problem = PlanningProblem {
         mission,
@@ -236,6 +273,16 @@ pub fn run_trial(
             continue;
         };
         let rank = offset + rank;
+        if let Some(w) = &true_world
+            && !path_clears(ctx, w, &path)
+        {
+            record.stage = Stage::Collided;
+            if strategy != Strategy::Oracle {
+                break;
+            }
+            offset = rank;
+            continue;
+        }
         let execute_started = Instant::now();
         let measured = execute(ctx, config, strategy, seed, &path);
         record.execute_s += execute_started.elapsed().as_secs_f64();
@@ -245,7 +292,7 @@ pub fn run_trial(
             break;
         };
         let verify_started = Instant::now();
-        record.verify(ctx, &task, &target, measured);
+        record.verify(ctx, &task, &truth, measured);
         record.verify_s += verify_started.elapsed().as_secs_f64();
         if record.stage == Stage::Success || strategy != Strategy::Oracle {
             break;
@@ -254,6 +301,17 @@ pub fn run_trial(
     }
     record.total_s = started.elapsed().as_secs_f64();
     record
+}
+
+/// Whether every edge of `path` is free in `world`, at the planner's resolution.
+fn path_clears(ctx: &Context<'_>, world: &CollisionWorld, path: &PlannedPath) -> bool {
+    let chain = &ctx.mission.robot.chain;
+    let mut checker = Checker::new(chain, world, ctx.mission.planner.resolution);
+    path.waypoints.iter().all(|q| checker.free(q))
+        && path
+            .waypoints
+            .windows(2)
+            .all(|e| checker.edge_free(&e[0], &e[1]))
 }
 
 /// Executes `path` on a fresh simulated arm at q0: the checked measured final state, or
@@ -318,6 +376,7 @@ impl TrialRecord {
             target_base: None,
             violated: proposal.violated.clone(),
             escalated: false,
+            survey: None,
             viewpoint_s,
             plan_s: 0.0,
             execute_s: 0.0,

@@ -6,7 +6,8 @@ use clap::{Parser, Subcommand};
 
 use super::MessageFormat;
 use super::{
-    agent, agents, bench_fleet, bench_perception, bench_reading, driver, perceive, read, render,
+    agent, agents, bench, bench_fleet, bench_perception, bench_reading, driver, perceive, read,
+    render,
 };
 
 /// cylrun: inspect the bottom of cylindrical cavities with an eye-in-hand camera.
@@ -73,26 +74,7 @@ pub enum Command {
         check: bool,
     },
     /// Compare viewpoint strategies on target configurations (the paper's Table I).
-    Bench {
-        /// A mission with a `bench` section (e.g. specs/bench_paper.yaml).
-        spec: PathBuf,
-        /// Configurations from a JSON or YAML file instead of the generator.
-        #[arg(long)]
-        targets: Option<PathBuf>,
-        /// Strategies to run, comma-separated (default: all).
-        #[arg(long, value_delimiter = ',')]
-        strategies: Vec<crate::bench::Strategy>,
-        /// Output folder (default `reports/<mission>/`).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Worker threads (default: the machine's cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Which V decides success: `aperture` (the paper's) or `in_image` (default: the spec's
-        /// `observation.visibility_model`).
-        #[arg(long, value_parser = visibility_model())]
-        visibility_model: Option<crate::settings::VisibilityModel>,
-    },
+    Bench(bench::BenchArgs),
     /// Measure perception against ground truth on rendered views with degraded masks.
     BenchPerception(bench_perception::BenchPerceptionArgs),
     /// Read the chart at the bottom of rendered views against the truth, per gap size and
@@ -135,15 +117,4 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-}
-
-/// `aperture` or `in_image`, as the spec writes them.
-fn visibility_model()
--> impl clap::builder::TypedValueParser<Value = crate::settings::VisibilityModel> {
-    use crate::settings::VisibilityModel;
-    use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(["aperture", "in_image"]).map(|s| match s.as_str() {
-        "in_image" => VisibilityModel::InImage,
-        _ => VisibilityModel::Aperture,
-    })
 }

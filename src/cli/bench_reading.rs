@@ -6,7 +6,7 @@ use clap::Args;
 
 use super::{Exit, Failure};
 use crate::bench::reading::{
-    READABLE_PX, by_gap, by_pixels, by_prediction, reading_html, reading_markdown,
+    READABLE_PX, ReadingSet, by_gap, by_pixels, by_prediction, reading_html, reading_markdown,
     run_reading_bench,
 };
 use crate::report::write_atomic;
@@ -24,6 +24,13 @@ pub struct BenchReadingArgs {
     /// results are reported), disjoint in seeds, backdrop and light.
     #[arg(long, value_enum)]
     pub split: Option<crate::bench::Split>,
+    /// A lab's hard conditions: the rim's shadow across the bottom (the room light 5–35° off
+    /// the axis), a weaker headlight, grey and dark grey tubes, vignetting.
+    #[arg(long)]
+    pub hard: bool,
+    /// Write every rendered view to this folder (`view_NNNN.png`, the index of the records).
+    #[arg(long)]
+    pub images: Option<PathBuf>,
     /// Output folder.
     #[arg(long, default_value = "reports/bench_reading")]
     pub out: PathBuf,
@@ -50,15 +57,30 @@ pub fn run(args: &BenchReadingArgs) -> Result<Exit, Failure> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let counter = super::progress::Counter::new(args.n as u64, "views");
     let tick = || counter.tick();
-    let bench = run_reading_bench(args.n, args.seed, args.split, &k, jobs, &tick)?;
+    let bench = run_reading_bench(
+        &ReadingSet {
+            n: args.n,
+            seed: args.seed,
+            split: args.split,
+            hard: args.hard,
+            images: args.images.clone(),
+        },
+        &k,
+        jobs,
+        &tick,
+    )?;
     counter.finish();
-    let text = reading_markdown(&bench.records, args.n, args.seed);
+    let mut text = reading_markdown(&bench.records, args.n, args.seed);
+    if args.hard {
+        text.insert_str(0, "Under a lab's hard conditions (`--hard`): the rim's shadow across the bottom, a weaker headlight, grey and dark grey tubes, vignetting.\n\n");
+    }
     print!("{text}");
     let json = serde_json::json!({
         "cylrun_version": env!("CARGO_PKG_VERSION"),
         "views": args.n,
         "seed": args.seed,
         "split": args.split,
+        "hard": args.hard,
         "camera": k,
         "readable_px": READABLE_PX,
         "jobs": jobs,

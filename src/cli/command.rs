@@ -63,23 +63,7 @@ fn command(cli: Cli) -> Result<Exit, Failure> {
         (Some(Command::BenchPerception(args)), _) => bench_perception::run(&args),
         (Some(Command::BenchReading(args)), _) => bench_reading::run(&args),
         (Some(Command::Render(args)), _) => render::run(&args),
-        (
-            Some(Command::Bench {
-                spec,
-                targets,
-                strategies,
-                out,
-                jobs,
-                visibility_model,
-            }),
-            _,
-        ) => bench::run(
-            &spec,
-            targets.as_deref(),
-            &strategies,
-            out.as_deref(),
-            (jobs, visibility_model),
-        ),
+        (Some(Command::Bench(args)), _) => bench::run(&args),
         (None, None) => Err(Failure::Input(
             "give a mission to run, e.g. `cylrun specs/astm_bottom.yaml`, or see `cylrun --help`"
                 .to_owned(),

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use super::Failure;
 use crate::perceive::Inputs;
-use crate::segment::{Segmented, Segmenter};
+use crate::segment::{Segmented, Segmenter, largest_opening};
 
 /// The image and its masks, or the segmenter that finds them: the flags `cylrun perceive` and
 /// `cylrun read` share.
@@ -91,7 +91,7 @@ fn segmented_inputs(args: &Unmasked<'_>) -> Result<Inputs, Failure> {
                 args.image.display()
             ))
         })?,
-        None => pipes.iter().max_by_key(|p| opening(p)).ok_or_else(|| {
+        None => largest_opening(&pipes).ok_or_else(|| {
             Failure::Input(format!(
                 "the segmenter found no pipe in `{}`",
                 args.image.display()

@@ -16,4 +16,4 @@ mod yolo;
 pub use error::SegmentError;
 pub use instances::Roi;
 pub use model::Model;
-pub use segmenter::{Segmented, Segmenter, best_overlap, mask_iou};
+pub use segmenter::{Segmented, Segmenter, best_overlap, largest_opening, mask_iou};

@@ -107,6 +107,20 @@ pub fn mask_iou(a: &GrayImage, b: &GrayImage) -> f64 {
     }
 }
 
+/// The pipe with the largest opening: the one an image alone is about when nothing says
+/// where its target is, the first of equals (`cylrun perceive` and `cylrun read` without `--pipe`, a mission's
+/// only target without `expected`, Table I from the image).
+pub fn largest_opening(pipes: &[Segmented]) -> Option<&Segmented> {
+    (pipes.iter().enumerate())
+        .max_by_key(|(j, p)| (opening_px(p), std::cmp::Reverse(*j)))
+        .map(|(_, p)| p)
+}
+
+/// A pipe's opening area, px.
+fn opening_px(pipe: &Segmented) -> usize {
+    pipe.opening.pixels().filter(|v| v[0] > 0).count()
+}
+
 /// The pipe whose opening overlaps `opening` most (a known opening: the renderer's, in a
 /// simulation or a benchmark), with that IoU; `None` when none overlaps it.
 pub fn best_overlap<'a>(

@@ -220,6 +220,7 @@ fn lit(rng: &mut Xoshiro256PlusPlus, tubes: Vec<RenderTube>, boxes: Vec<RenderBo
         headlight: rng.random_range(0.0..=0.8),
         seed: rng.random(),
         every_ray: false,
+        conditions: Default::default(),
     }
 }
 

@@ -3,6 +3,7 @@
 //! camera would.
 
 mod arm;
+mod conditions;
 mod dataset;
 mod exposure;
 mod faults;
@@ -12,7 +13,8 @@ mod render;
 mod scene;
 
 pub use arm::{SimCamera, SimulatedArm};
+pub use conditions::Conditions;
 pub use dataset::{DatasetView, dataset_view, fixture_view, instance_labels};
 pub use faults::{Degradation, degrade};
 pub use render::{GroundTruth, RenderBox, RenderScene, RenderTube, Rendered};
-pub use scene::scene_from_mission;
+pub use scene::{platform_scene, render_tube, scene_from_mission};

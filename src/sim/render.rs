@@ -10,6 +10,7 @@ use image::{GrayImage, RgbImage};
 use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use super::conditions::{Conditions, vignette};
 use super::exposure::{expose, sensor_noise};
 use super::raycast::{Part, Sphere, TubeShape, box_hit, face_normal, tube_hit, unit};
 use crate::observe::Chart;
@@ -212,6 +213,8 @@ pub struct RenderScene {
     /// The reference mode: every pixel integrates all its rays (the renderer before it
     /// interpolated flat surfaces; several times slower). Tests compare against it.
     pub every_ray: bool,
+    /// What a lab's light and lens add (none by default).
+    pub conditions: Conditions,
 }
 
 /// What one ray sees: its colour, the tube it hits, the tube it enters through the aperture,
@@ -232,9 +235,9 @@ enum Surface {
     Background,
     /// A box and the face (axis × 2 + positive side).
     Box(usize, usize),
-    /// A tube, its part, whether the point is on the chart's ink, and whether the ray entered
-    /// through the aperture.
-    Tube(usize, Part, bool, bool),
+    /// A tube, its part, whether the point is on the chart's ink, whether the ray entered
+    /// through the aperture, and whether the room light reaches the point.
+    Tube(usize, Part, bool, bool, bool),
 }
 
 impl Surface {
@@ -243,10 +246,11 @@ impl Surface {
         match self {
             Self::Background => 0,
             Self::Box(index, face) => 1 << 62 | (index as u64) << 3 | face as u64,
-            Self::Tube(index, part, ink, opening) => {
+            Self::Tube(index, part, ink, opening, lit) => {
                 2 << 62
-                    | (index as u64) << 5
-                    | (part as u64) << 2
+                    | (index as u64) << 6
+                    | (part as u64) << 3
+                    | u64::from(lit) << 2
                     | u64::from(ink) << 1
                     | u64::from(opening)
             }
@@ -307,11 +311,12 @@ fn on_ink(local: &Vector3<f64>, t: &RenderTube, margin: f64) -> (bool, bool) {
 }
 
 /// Albedo of a tube part (the bottom's `ink` is the chart's).
-fn tube_albedo(part: Part, ink: bool) -> [f64; 3] {
+fn tube_albedo(part: Part, ink: bool, darker: f64) -> [f64; 3] {
+    let wall = |c: [f64; 3]| c.map(|v| v * (1.0 - darker));
     match part {
-        Part::Outer | Part::Cap => [0.30, 0.32, 0.36],
-        Part::Rim => [0.80, 0.80, 0.82],
-        Part::Inner => [0.55, 0.55, 0.58],
+        Part::Outer | Part::Cap => wall([0.30, 0.32, 0.36]),
+        Part::Rim => wall([0.80, 0.80, 0.82]),
+        Part::Inner => wall([0.55, 0.55, 0.58]),
         Part::Bottom if ink => [0.05, 0.05, 0.05],
         Part::Bottom => [0.95, 0.95, 0.92],
     }
@@ -382,6 +387,23 @@ impl RenderScene {
         best
     }
 
+    /// Whether the room light reaches `local`, a point inside tube `index` (tube frame): the
+    /// segment to the light leaves through the opening disk (the tube is convex inside, so
+    /// crossing the disk is all it takes).
+    fn room_light_enters(&self, index: usize, local: &Vector3<f64>) -> bool {
+        let tube = &self.tubes[index];
+        let light = tube
+            .base_from_tube
+            .inverse_transform_point(&Point3::from(self.light));
+        let l = light.coords;
+        if l.z >= 0.0 || local.z <= 0.0 {
+            return l.z < 0.0;
+        }
+        let s = local.z / (local.z - l.z);
+        let p = local + (l - local) * s;
+        p.x * p.x + p.y * p.y < tube.inner * tube.inner
+    }
+
     /// Whether the ray from the camera enters tube `index` through its aperture: it crosses the
     /// opening disk before anything else (`d`: its direction in the tube frame).
     fn through_opening(&self, prep: &Prepared, d: &Vector3<f64>, index: usize, first: f64) -> bool {
@@ -404,7 +426,7 @@ impl RenderScene {
         view: &Vector3<f64>,
         camera: &Vector3<f64>,
         albedo: [f64; 3],
-        inside: f64,
+        (inside, room_lit): (f64, bool),
     ) -> [f64; 3] {
         let n = if normal.dot(view) > 0.0 {
             -normal
@@ -412,7 +434,8 @@ impl RenderScene {
             *normal
         };
         let (mut diffuse, mut specular) = (0.0, 0.0);
-        for (light, strength) in [(self.light, 0.75), (*camera, self.headlight)] {
+        let room = if room_lit { 0.75 } else { 0.0 };
+        for (light, strength) in [(self.light, room), (*camera, self.headlight)] {
             let to_light = unit(light - point);
             diffuse += strength * n.dot(&to_light).max(0.0);
             specular += strength * n.dot(&unit(to_light - view)).max(0.0).powi(40) * 0.45;
@@ -456,7 +479,7 @@ impl RenderScene {
                     &dir,
                     &origin,
                     self.boxes[index].colour,
-                    1.0,
+                    (1.0, true),
                 ),
                 body: None,
                 opening: None,
@@ -484,20 +507,23 @@ impl RenderScene {
                     Part::Bottom => on_ink(&local, tube, margin),
                     _ => (false, false),
                 };
+                let room_lit = !self.conditions.rim_shadow
+                    || !matches!(part, Part::Inner | Part::Bottom)
+                    || self.room_light_enters(index, &local);
                 let colour = self.shade(
                     &point,
                     &normal,
                     &dir,
                     &origin,
-                    tube_albedo(part, ink),
-                    inside,
+                    tube_albedo(part, ink, self.conditions.darker_tube),
+                    (inside, room_lit),
                 );
                 let entered = self.through_opening(prep, &direction, index, t);
                 Sample {
                     colour,
                     body: Some(index as u32),
                     opening: entered.then_some(index as u32),
-                    surface: Surface::Tube(index, part, ink, entered).key(),
+                    surface: Surface::Tube(index, part, ink, entered, room_lit).key(),
                     fine,
                 }
             }
@@ -524,7 +550,9 @@ impl RenderScene {
             || sensor_noise(self.seed, values),
             || self.cast(&prep, base_from_camera, k),
         );
-        let rgb = expose(cast.radiance, &k.sensor, k.response, &noise);
+        let mut radiance = cast.radiance;
+        vignette(&mut radiance, self.conditions.vignetting);
+        let rgb = expose(radiance, &k.sensor, k.response, &noise);
         let camera_from_base = base_from_camera.inverse();
         let truth = self
             .tubes

@@ -7,7 +7,7 @@ use super::render::{RenderBox, RenderScene, RenderTube};
 use super::{SimCamera, SimulatedArm};
 use crate::dispatch::PlatformInfo;
 use crate::mission::Mission;
-use crate::observe::chart_axes;
+use crate::observe::{Chart, Target, chart_axes};
 use crate::platform::Geometry;
 use crate::settings::MaskSource;
 
@@ -17,22 +17,35 @@ pub fn scene_from_mission(mission: &Mission, seed: u64) -> RenderScene {
     let tubes = mission
         .targets
         .iter()
-        .filter_map(|task| {
-            let t = task.true_target()?;
-            let base_from_tube = t.frame();
-            let (right, up) = chart_axes(&t.axis, &task.chart_up)?;
-            let local = |v: Vector3<f64>| base_from_tube.rotation.inverse() * v;
-            Some(RenderTube {
-                id: task.id.clone(),
-                base_from_tube,
-                inner: t.inner_radius,
-                outer: t.outer_radius,
-                length: t.length,
-                chart: task.chart.clone(),
-                chart_axes: [local(right), local(up)],
-            })
-        })
+        .filter_map(|task| render_tube(&task.id, &task.true_target()?, &task.chart, &task.chart_up))
         .collect();
+    platform_scene(mission, tubes, seed)
+}
+
+/// A target's tube as the renderer draws it, its chart at the bottom upright toward
+/// `chart_up`; `None` when the axis is parallel to `chart_up`.
+pub fn render_tube(
+    id: &str,
+    t: &Target,
+    chart: &Chart,
+    chart_up: &Vector3<f64>,
+) -> Option<RenderTube> {
+    let base_from_tube = t.frame();
+    let (right, up) = chart_axes(&t.axis, chart_up)?;
+    let local = |v: Vector3<f64>| base_from_tube.rotation.inverse() * v;
+    Some(RenderTube {
+        id: id.to_owned(),
+        base_from_tube,
+        inner: t.inner_radius,
+        outer: t.outer_radius,
+        length: t.length,
+        chart: chart.clone(),
+        chart_axes: [local(right), local(up)],
+    })
+}
+
+/// `tubes` in the platform's and fixture's boxes, lit from above and by the headlight.
+pub fn platform_scene(mission: &Mission, tubes: Vec<RenderTube>, seed: u64) -> RenderScene {
     let boxes = mission
         .platform
         .scene
@@ -58,6 +71,7 @@ pub fn scene_from_mission(mission: &Mission, seed: u64) -> RenderScene {
         headlight: 0.5,
         seed,
         every_ray: false,
+        conditions: Default::default(),
     }
 }
 

@@ -1,7 +1,9 @@
 //! The strategy benchmark: the generator's distribution, every strategy through the shared
 //! pipeline, verified successes, outputs, determinism.
 
-use cylrun::bench::{Stage, Strategy, generate, run_bench};
+use cylrun::bench::{
+    BenchPlan, Stage, Strategy, SurveyMasks, Surveyor, generate, run_bench, run_repeated,
+};
 use cylrun::mission::{Mission, load_mission};
 use cylrun::observe::{Target, camera_fk};
 use cylrun::verify::verify;
@@ -16,6 +18,16 @@ fn bench_mission(configurations: u32) -> Mission {
         b.oracle_seeds = 64;
     }
     m
+}
+
+/// The paper's protocol: generated configurations, the targets given.
+fn given(strategies: &[Strategy], jobs: usize) -> BenchPlan<'_> {
+    BenchPlan {
+        targets: None,
+        strategies,
+        jobs,
+        surveyor: None,
+    }
 }
 
 #[test]
@@ -54,7 +66,7 @@ fn generated_configurations_follow_the_protocol() {
 #[test]
 fn every_strategy_runs_through_the_shared_pipeline_and_every_success_is_verified() {
     let m = bench_mission(4);
-    let run = run_bench(&m, None, &Strategy::ALL, 2, &|| {}).expect("bench runs");
+    let run = run_bench(&m, &given(&Strategy::ALL, 2), &|| {}).expect("bench runs");
     assert_eq!(run.records.len(), 4 * Strategy::ALL.len());
     for s in Strategy::ALL {
         assert_eq!(
@@ -103,8 +115,8 @@ fn every_strategy_runs_through_the_shared_pipeline_and_every_success_is_verified
 fn the_same_spec_gives_the_same_table_on_one_and_two_threads() {
     // Every strategy, the IK baselines too: no wall clock decides an outcome.
     let m = bench_mission(12);
-    let one = run_bench(&m, None, &Strategy::ALL, 1, &|| {}).expect("bench");
-    let two = run_bench(&m, None, &Strategy::ALL, 2, &|| {}).expect("bench");
+    let one = run_bench(&m, &given(&Strategy::ALL, 1), &|| {}).expect("bench");
+    let two = run_bench(&m, &given(&Strategy::ALL, 2), &|| {}).expect("bench");
     let strip = |run: &cylrun::bench::BenchRun| -> Vec<(String, Stage, Option<Vec<f64>>)> {
         run.records
             .iter()
@@ -148,4 +160,149 @@ fn a_targets_file_drives_the_cli_and_all_four_outputs_are_written() {
     assert_eq!(csv.lines().count(), 1 + 3 * 2);
     let bad = cylrun(&["bench", "specs/bench_paper.yaml", "--strategies", "magic"]);
     assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn the_cli_runs_table_i_from_the_segmenters_masks_over_repeated_seeds() {
+    let dir = scratch("bench-perceived");
+    let out = cylrun(&[
+        "bench",
+        "specs/bench_paper.yaml",
+        "--targets",
+        "tests/fixtures/bench_targets.json",
+        "--strategies",
+        "cylrun",
+        "--perception",
+        "segmenter",
+        "--repeat",
+        "2",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let table = stdout(&out);
+    for part in [
+        "(/6)",
+        "Successes per bench seed",
+        "Perception of the survey (the segmenter's masks)",
+    ] {
+        assert!(table.contains(part), "{part}: {table}");
+    }
+    let text = std::fs::read_to_string(dir.join("bench.json")).expect("bench.json");
+    let json: serde_json::Value = serde_json::from_str(&text).expect("json");
+    assert_eq!(json["perception"], "segmenter");
+    assert_eq!(json["seeds"], serde_json::json!([2026, 2027]));
+    let trials = json["trials"].as_array().expect("trials");
+    assert_eq!(trials.len(), 6);
+    assert!(trials.iter().all(|t| t["survey"]["masks"] == "segmenter"));
+    assert!(
+        trials
+            .iter()
+            .all(|t| t["survey"]["pipes"].as_u64().is_some())
+    );
+    let zero = cylrun(&["bench", "specs/bench_paper.yaml", "--repeat", "0"]);
+    assert_eq!(zero.status.code(), Some(2), "{}", stderr(&zero));
+}
+
+#[test]
+fn table_i_from_the_image_searches_on_the_estimate_and_judges_against_the_truth() {
+    let m = bench_mission(6);
+    let strategies = [Strategy::ProposedRefined, Strategy::Cylrun];
+    let surveyor = Surveyor {
+        masks: SurveyMasks::Rendered,
+        segmenter: None,
+    };
+    let plan = BenchPlan {
+        surveyor: Some(&surveyor),
+        ..given(&strategies, 2)
+    };
+    let run = run_bench(&m, &plan, &|| {}).expect("bench runs");
+    assert_eq!(run.records.len(), 12);
+    for (i, r) in run.records.iter().enumerate() {
+        let config = &run.configurations[i / strategies.len()];
+        assert_eq!(r.configuration, config.id);
+        let survey = (r.survey.as_ref()).expect("every trial says what perception made of it");
+        // One survey per configuration, shared by every strategy.
+        let mut same = run
+            .records
+            .iter()
+            .filter(|o| o.configuration == r.configuration);
+        assert!(same.all(|o| o.survey.as_ref() == Some(survey)));
+        if survey.failure.is_some() {
+            assert_eq!(r.stage, Stage::PerceptionFailed, "{}", r.configuration);
+            assert_eq!(r.candidates, 0);
+            continue;
+        }
+        let (centre, axis) = (survey.centre_error_m, survey.axis_error_rad);
+        let (centre, axis) = (centre.expect("centre"), axis.expect("axis"));
+        assert!(
+            centre > 0.0 && centre < 0.02,
+            "{}: {centre}",
+            r.configuration
+        );
+        assert!(axis < 10f64.to_radians(), "{}: {axis}", r.configuration);
+        // The search saw the estimate; the verification saw the truth.
+        let believed = survey.believed.expect("estimate");
+        assert_ne!(believed.0, config.opening_m);
+        if let Some((opening, _)) = r.target_base {
+            assert_eq!(opening, config.opening_m, "{}", r.configuration);
+        }
+    }
+    assert!(run.records.iter().any(|r| r.stage == Stage::Success));
+    assert_eq!(run.rows[0].stages.values().sum::<usize>(), 6);
+}
+
+#[test]
+fn a_survey_without_a_confident_estimate_runs_nothing() {
+    let mut m = bench_mission(3);
+    m.perception.confidence_min = 1.0 + 1e-9;
+    let surveyor = Surveyor {
+        masks: SurveyMasks::Rendered,
+        segmenter: None,
+    };
+    let strategies = [Strategy::Cylrun];
+    let plan = BenchPlan {
+        surveyor: Some(&surveyor),
+        ..given(&strategies, 2)
+    };
+    let run = run_bench(&m, &plan, &|| {}).expect("bench runs");
+    for r in &run.records {
+        assert_eq!(r.stage, Stage::PerceptionFailed);
+        let survey = r.survey.as_ref().expect("survey");
+        assert!(
+            survey.confidence.is_some(),
+            "perception did answer, below the threshold"
+        );
+        assert!(survey.believed(&run.configurations[0]).is_none());
+    }
+    assert_eq!(run.rows[0].successes, 0);
+    assert_eq!(run.rows[0].success_ci_pct[0], 0.0);
+}
+
+#[test]
+fn repeated_runs_pool_their_seeds_with_wilson_intervals() {
+    let m = bench_mission(3);
+    let strategies = [Strategy::FixedPoseIk];
+    let run = run_repeated(&m, &given(&strategies, 2), 2, &|| {}).expect("bench runs");
+    assert_eq!(run.seeds, vec![2026, 2027]);
+    assert_eq!(run.records.len(), 6);
+    assert!(
+        run.records[..3]
+            .iter()
+            .all(|r| r.configuration.starts_with("s2026/"))
+    );
+    assert!(
+        run.records[3..]
+            .iter()
+            .all(|r| r.configuration.starts_with("s2027/"))
+    );
+    // The first seed's trials are those of a single run at that seed.
+    let single = run_bench(&m, &given(&strategies, 2), &|| {}).expect("bench runs");
+    let stages = |rs: &[cylrun::bench::TrialRecord]| rs.iter().map(|r| r.stage).collect::<Vec<_>>();
+    assert_eq!(stages(&run.records[..3]), stages(&single.records));
+    let row = &run.rows[0];
+    assert_eq!(row.trials, 6);
+    let [lo, hi] = cylrun::bench::wilson_95(row.successes, 6).map(|p| p * 100.0);
+    assert_eq!(row.success_ci_pct, [lo, hi]);
+    assert!(lo <= 100.0 * row.successes as f64 / 6.0 && hi >= 100.0 * row.successes as f64 / 6.0);
 }

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use cylrun::bench::{Stage, Strategy, ceiling, run_bench};
+use cylrun::bench::{BenchPlan, Stage, Strategy, ceiling, run_bench};
 use cylrun::mission::load_mission;
 use cylrun::pipeline::{Solved, solve_excluding, solve_target};
 use cylrun::search::{
@@ -30,7 +30,17 @@ fn cylrun_reaches_the_collision_aware_oracle_on_hard_configurations() {
     ];
     for set in SETS {
         let file = at(&format!("tests/fixtures/ceiling/{set}.json"));
-        let run = run_bench(&m, Some(Path::new(&file)), &strategies, 2, &|| {}).expect("bench");
+        let run = run_bench(
+            &m,
+            &BenchPlan {
+                targets: Some(Path::new(&file)),
+                strategies: &strategies,
+                jobs: 2,
+                surveyor: None,
+            },
+            &|| {},
+        )
+        .expect("bench");
         let row = |s: Strategy| run.rows.iter().find(|r| r.strategy == s).expect("row");
         let (paper, ours, oracle) = (
             row(Strategy::ProposedRefined),

@@ -82,6 +82,7 @@ fn one_tube() -> (RenderScene, Iso, Intrinsics) {
         headlight: 0.0,
         seed: 1,
         every_ray: false,
+        conditions: Default::default(),
     };
     (s, camera, Intrinsics::default())
 }
@@ -114,4 +115,43 @@ fn noise_is_seeded() {
     assert_eq!(a, s.render(&camera, &k).rgb);
     s.seed = 2;
     assert_ne!(a, s.render(&camera, &k).rgb, "another seed, other noise");
+}
+
+#[test]
+fn the_rim_casts_its_shadow_inside_the_tube_and_nowhere_else() {
+    let (mut s, camera, k) = one_tube();
+    let frame = s.tubes[0].base_from_tube;
+    let axis = frame.rotation * Vector3::z();
+    let across = axis.cross(&Vector3::x()).normalize();
+    // The room light 1 m away, 15° off the axis: the shadow covers L tan 15° = 15 mm of the
+    // 50 mm bottom, and part of the inner wall.
+    let off = 15f64.to_radians();
+    s.light = frame.translation.vector - axis * off.cos() + across * off.sin();
+    let plain = s.render(&camera, &k);
+    s.conditions.rim_shadow = true;
+    let shadowed = s.render(&camera, &k);
+    assert_eq!(plain.opening, shadowed.opening, "the masks do not change");
+    let (mut inside, mut darker, mut outside_changed) = (0usize, 0usize, 0usize);
+    let pixels = plain.rgb.pixels().zip(shadowed.rgb.pixels());
+    for ((p, q), o) in pixels.zip(plain.opening[0].pixels()) {
+        if o.0[0] == 0 {
+            outside_changed += usize::from(p != q);
+            continue;
+        }
+        inside += 1;
+        assert!(q.0[0] <= p.0[0], "a shadow never brightens");
+        darker += usize::from(u16::from(q.0[0]) + 8 < u16::from(p.0[0]));
+    }
+    let share = darker as f64 / inside as f64;
+    assert!((0.15..0.85).contains(&share), "{darker} of {inside} darker");
+    assert!(
+        outside_changed * 100 < inside,
+        "{outside_changed} pixels outside changed"
+    );
+    // Vignetting darkens the corners and leaves the centre.
+    s.conditions.vignetting = 0.5;
+    let vignetted = s.render(&camera, &k).rgb;
+    let grey = |im: &image::RgbImage, x: u32, y: u32| u16::from(im.get_pixel(x, y).0[0]);
+    assert!(grey(&vignetted, 2, 2) < grey(&shadowed.rgb, 2, 2));
+    assert!(grey(&vignetted, 320, 240).abs_diff(grey(&shadowed.rgb, 320, 240)) <= 1);
 }

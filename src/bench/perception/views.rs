@@ -112,6 +112,7 @@ impl View {
             headlight: 0.5,
             seed: self.seed,
             every_ray: false,
+            conditions: Default::default(),
         };
         let rendered = scene.render(&Iso::identity(), k);
         let truth = rendered.truth[0].clone();

@@ -7,6 +7,6 @@ mod run;
 mod table;
 mod views;
 
-pub use run::{READABLE_PX, ReadingBench, ReadingRecord, run_reading_bench};
+pub use run::{READABLE_PX, ReadingBench, ReadingRecord, ReadingSet, run_reading_bench};
 pub use table::{ReadingRow, by_gap, by_pixels, by_prediction, reading_html, reading_markdown};
 pub use views::{ReadingView, reading_views};

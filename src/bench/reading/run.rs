@@ -51,23 +51,46 @@ pub struct ReadingBench {
     pub per_view_s: f64,
 }
 
-/// Renders and reads `n` views from `seed` on `jobs` threads; `tick` after each view.
+/// Which views a reading bench renders.
+#[derive(Clone, Debug, Default)]
+pub struct ReadingSet {
+    /// How many.
+    pub n: usize,
+    /// Their seed.
+    pub seed: u64,
+    /// The split they are drawn from, if any.
+    pub split: Option<Split>,
+    /// Under a lab's hard conditions (`ReadingView::harden`).
+    pub hard: bool,
+    /// Write each rendered view here as `view_NNNN.png`.
+    pub images: Option<std::path::PathBuf>,
+}
+
+/// Renders and reads the views of `set` on `jobs` threads; `tick` after each view.
 ///
 /// # Errors
 /// [`BenchError::Threads`] when the thread pool cannot start.
 pub fn run_reading_bench(
-    n: usize,
-    seed: u64,
-    split: Option<Split>,
+    set: &ReadingSet,
     k: &Intrinsics,
     jobs: usize,
     tick: &(dyn Fn() + Sync),
 ) -> Result<ReadingBench, BenchError> {
     let started = Instant::now();
-    let views = reading_views(n, seed, split);
+    let mut views = reading_views(set.n, set.seed, set.split);
+    views.iter_mut().for_each(|v| v.hard = set.hard);
     let one = |view: &ReadingView| {
         let t0 = Instant::now();
         let rgb = view.render(k);
+        if let Some(dir) = &set.images {
+            let path = dir.join(format!("view_{:04}.png", view.index));
+            if let Err(e) = std::fs::create_dir_all(dir)
+                .map_err(image::ImageError::IoError)
+                .and_then(|()| rgb.save(&path))
+            {
+                tracing::warn!("cannot write {}: {e}", path.display());
+            }
+        }
         let (_, up) = view.geometry();
         let chart = view.chart();
         let records = match read_bottom(&rgb, k, &Iso::identity(), &view.target(), &up) {

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::bench::{Split, backdrop_and_light};
 use crate::observe::{Chart, Target, orthonormal_pair};
 use crate::robot::{Intrinsics, Iso};
-use crate::sim::{RenderBox, RenderScene, RenderTube};
+use crate::sim::{Conditions, RenderBox, RenderScene, RenderTube};
 
 use super::super::perception::CAVITY;
 
@@ -33,6 +33,9 @@ pub struct ReadingView {
     /// The split it belongs to (its backdrop and light), if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub split: Option<Split>,
+    /// A lab's hard conditions (`ReadingView::harden`) rather than the plain renderer's.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub hard: bool,
 }
 
 /// `n` views from `seed` (of `split`'s stream, if any): standoff 0.08–0.38 m (the paper's bounds), axis error 0–25°,
@@ -75,6 +78,7 @@ pub fn reading_views(n: usize, seed: u64, split: Option<Split>) -> Vec<ReadingVi
                 chart,
                 seed: rng.random(),
                 split,
+                hard: false,
             }
         })
         .collect()
@@ -136,7 +140,7 @@ impl ReadingView {
             chart_axes: [local(axis.cross(&up)), local(up)],
         };
         let (colour, light_x) = backdrop_and_light(self.split, &mut rng);
-        RenderScene {
+        let mut scene = RenderScene {
             tubes: vec![tube],
             boxes: vec![RenderBox {
                 base_from_box: Iso::translation(0.0, 0.0, self.standoff_m + 0.2),
@@ -147,7 +151,34 @@ impl ReadingView {
             headlight: 0.5,
             seed: self.seed,
             every_ray: false,
+            conditions: Default::default(),
+        };
+        if self.hard {
+            self.harden(&mut scene, &mut rng);
         }
+        scene
+    }
+
+    /// A lab's hard conditions: the room light 1 m away at 5–35° off the cavity's axis on the
+    /// camera's side (so the rim's shadow covers from a tenth to all of the bottom), a weaker
+    /// headlight (0.15–0.6), a light grey, grey or dark grey tube, and vignetting up to 0.5.
+    fn harden(&self, scene: &mut RenderScene, rng: &mut Xoshiro256PlusPlus) {
+        let (frame, _) = self.geometry();
+        let axis = frame.rotation * Vector3::z();
+        let (e1, e2) = orthonormal_pair(&axis);
+        let (off, azimuth) = (
+            rng.random_range(5f64.to_radians()..=35f64.to_radians()),
+            rng.random_range(0.0..std::f64::consts::TAU),
+        );
+        let across = e1 * azimuth.cos() + e2 * azimuth.sin();
+        let to_light = -axis * off.cos() + across * off.sin();
+        scene.light = frame.translation.vector + to_light;
+        scene.headlight = rng.random_range(0.15..=0.6);
+        scene.conditions = Conditions {
+            rim_shadow: true,
+            darker_tube: [0.0, 0.5, 0.75][rng.random_range(0..3usize)],
+            vignetting: rng.random_range(0.0..=0.5),
+        };
     }
 
     /// Renders the view through camera `k`.
