@@ -4,6 +4,7 @@ use image::{GrayImage, RgbImage};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use super::flatten::flatten;
 use super::gap::read_gap;
 use super::rectify::{BottomView, Rectified};
 use super::rings::{find_rings, levels};
@@ -16,6 +17,28 @@ pub const METRES_PER_PX: f64 = 1e-4;
 
 /// Below this confidence a ring is `unreadable`.
 pub const CONFIDENCE_MIN: f64 = 0.5;
+
+/// Below this many camera pixels across the gap a ring is `unreadable`, whatever its
+/// confidence; from here up to [`PIXELS_PER_GAP_SURE`] the confidence it needs falls from
+/// [`CONFIDENCE_AT_FLOOR`] to [`CONFIDENCE_MIN`]. Chosen on the `tune` split of
+/// `bench-reading` (1000 plain and 1000 `--hard` views): every confidently wrong reading was
+/// under 1.1 px (by the truth's gap), the last at confidence 0.53.
+pub const PIXELS_PER_GAP_MIN: f64 = 1.2;
+
+/// From this many pixels across the gap up, [`CONFIDENCE_MIN`] suffices (the acuity model's
+/// readable 2 px).
+pub const PIXELS_PER_GAP_SURE: f64 = 2.0;
+
+/// The confidence a ring needs at [`PIXELS_PER_GAP_MIN`].
+pub const CONFIDENCE_AT_FLOOR: f64 = 0.6;
+
+/// The confidence a ring `pixels_per_gap` across needs to be read; `None` under the floor.
+pub fn confidence_needed(pixels_per_gap: f64) -> Option<f64> {
+    let (lo, hi) = (PIXELS_PER_GAP_MIN, PIXELS_PER_GAP_SURE);
+    let short = ((hi - pixels_per_gap) / (hi - lo)).clamp(0.0, 1.0);
+    (pixels_per_gap >= lo)
+        .then_some(CONFIDENCE_MIN + (CONFIDENCE_AT_FLOOR - CONFIDENCE_MIN) * short)
+}
 
 /// The smallest outer radius looked for, m (a 0.4 mm gap).
 const MIN_OUTER_M: f64 = 1e-3;
@@ -37,7 +60,8 @@ pub struct OptotypeReading {
     pub direction: Direction,
     /// In [0, 1]: the gap's contrast times its margin over the next brightest arc.
     pub confidence: f64,
-    /// Whether the confidence reaches [`CONFIDENCE_MIN`] and the whole ring is visible.
+    /// Whether the whole ring is visible and the confidence reaches what its size in camera
+    /// pixels needs ([`confidence_needed`]: [`CONFIDENCE_MIN`] from 2 px across the gap up).
     pub readable: bool,
     /// Whether part of the ring is hidden (the aperture or the image border).
     pub clipped: bool,
@@ -88,7 +112,8 @@ pub fn read_bottom(
             (decode[p.0[0] as usize] + decode[p.0[1] as usize] + decode[p.0[2] as usize]) / 3.0
         })
         .collect();
-    let bottom = Rectified::new(&view, &linear, target.inner_radius, METRES_PER_PX);
+    let seen = Rectified::new(&view, &linear, target.inner_radius, METRES_PER_PX);
+    let bottom = flatten(&seen);
     let levels = levels(&bottom).ok_or(ReadError::NothingVisible)?;
     let found = find_rings(&bottom, levels, MIN_OUTER_M / METRES_PER_PX);
     let optotypes = found
@@ -103,6 +128,7 @@ pub fn read_bottom(
             };
             // A ring whose gap was not read is still reported, unreadable.
             let d = view.direction_camera(angle, base_from_camera);
+            let pixels_per_gap = view.pixels_across(x, y, gap_m);
             let centre = base_from_camera
                 .inverse_transform_point(&view.point_base(x, y).into())
                 .coords;
@@ -114,15 +140,16 @@ pub fn read_bottom(
                 direction_camera: d.into(),
                 direction: Direction::nearest(angle),
                 confidence,
-                readable: !clipped && confidence >= CONFIDENCE_MIN,
+                readable: !clipped
+                    && confidence_needed(pixels_per_gap).is_some_and(|c| confidence >= c),
                 clipped,
-                pixels_per_gap: view.pixels_across(x, y, gap_m),
+                pixels_per_gap,
             }
         })
         .collect();
     let curve = |l: f64| 255.0 * k.response.encode(l / 255.0);
     Ok(BottomReading {
-        rectified: bottom.image(curve),
+        rectified: seen.image(curve),
         optotypes,
         view,
     })

@@ -8,6 +8,7 @@
 //! frame's reference direction. Output: a [`BottomReading`].
 
 mod bottom;
+mod flatten;
 mod gap;
 mod grade;
 mod rectify;

@@ -249,3 +249,45 @@ fn bench_reading_writes_its_tables_and_plot_and_is_independent_of_threads() {
     );
     assert!(dir.join("one/bench-reading.md").is_file());
 }
+
+/// Held-out views under a lab's hard conditions, rendered once and kept as PNG files
+/// (`tests/fixtures/reading_hard/views.json` says how): the rim's shadow across the bottom,
+/// grey and dark grey tubes, vignetting. Every C whole in view and at least 2 camera pixels
+/// across the gap is read right; nothing is read wrong.
+#[test]
+fn the_chart_is_read_in_the_rims_shadow_on_dark_tubes_and_under_vignetting() {
+    use cylrun::bench::reading::ReadingView;
+    use cylrun::read::{grade, read_bottom};
+    use cylrun::robot::{Intrinsics, Iso};
+
+    let dir = at("tests/fixtures/reading_hard");
+    let text = std::fs::read_to_string(dir.join("views.json")).expect("views.json");
+    let file: serde_json::Value = serde_json::from_str(&text).expect("json");
+    let views: Vec<ReadingView> =
+        serde_json::from_value(file["views"].clone()).expect("reading views");
+    assert_eq!(views.len(), 5);
+    let k = Intrinsics::default();
+    let (mut plain, mut read) = (0, 0);
+    for view in &views {
+        assert!(
+            view.hard,
+            "view {} is one of the hard conditions",
+            view.index
+        );
+        let path = dir.join(format!("view_{:04}.png", view.index));
+        let rgb = image::open(&path).expect("a PNG").to_rgb8();
+        let (_, up) = view.geometry();
+        let reading = read_bottom(&rgb, &k, &Iso::identity(), &view.target(), &up)
+            .unwrap_or_else(|e| panic!("view {}: {e}", view.index));
+        for o in grade(&reading, &view.chart()).optotypes {
+            assert_ne!(o.status, ReadStatus::Wrong, "view {}: {o:?}", view.index);
+            if o.visible && o.pixels_per_gap >= 2.0 {
+                plain += 1;
+                assert_eq!(o.status, ReadStatus::Correct, "view {}: {o:?}", view.index);
+            }
+            read += usize::from(o.status == ReadStatus::Correct);
+        }
+    }
+    assert!(plain >= 8, "the fixtures hold C's plain to see ({plain})");
+    assert!(read >= plain);
+}
